@@ -379,8 +379,10 @@ class Scenario:
                     raise _err(nm, f"{p.tolist()} is outside the map", box)
                 clearance = p[2] - float(terrain.height(p[0], p[1]))
                 if clearance < self.min_clearance:
-                    raise _err(nm, f"{p.tolist()} is {clearance:.3g} above the terrain",
-                               f"at least min_clearance = {self.min_clearance} above the ground")
+                    where = "below the terrain" if clearance < 0 else "too close to the terrain"
+                    raise _err(nm, f"{p.tolist()} is {where} (clearance {clearance:.3g} < min_clearance "
+                               f"{self.min_clearance:g})",
+                               f"z at least {self.min_clearance:g} above the terrain (path.min_clearance)")
                 for i, (x, y, r) in enumerate(self.radars):
                     if (p[0] - x) ** 2 + (p[1] - y) ** 2 + p[2] ** 2 < r * r:
                         raise _err(nm, f"{p.tolist()} is inside radar {i} ({x}, {y}, R={r})", "outside every radar hemisphere")
@@ -388,6 +390,17 @@ class Scenario:
                     if (p[0] - x) ** 2 + (p[1] - y) ** 2 < r * r and 0.0 <= p[2] <= hgt:
                         raise _err(nm, f"{p.tolist()} is inside no-fly zone {i} ({x}, {y}, R={r}, H={hgt})",
                                    "outside every no-fly cylinder")
+            if kind == "goals":
+                # a trip shorter than 1 % of the map diagonal is no planning problem: the path has no
+                # direction, and optimizers return loops where staying put would cost 0
+                trip_min = 0.01 * float(np.linalg.norm(hi - lo))
+                trip = np.linalg.norm(self.goals - self.starts, axis=-1)
+                short = np.flatnonzero(trip < trip_min)
+                if short.size:
+                    u = int(short[0])
+                    raise _err(f"goals[{u}]", f"{self.goals[u].tolist()} is {trip[u]:.3g} from its start "
+                               f"{self.starts[u].tolist()}", f"at least 1 % of the map diagonal = {trip_min:.3g} "
+                               "from the start")
             if pts.shape[0] > 1:
                 d = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=-1)
                 d[np.diag_indices_from(d)] = np.inf
@@ -574,8 +587,18 @@ def load_scenario(spec: str | Path | Scenario) -> Scenario:
 
 def _load_path(p: Path) -> Scenario:
     try:
-        with p.open("rb") as fh:
-            doc = tomllib.load(fh)
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(f"scenario file {str(p)!r}: cannot read it ({exc.strerror}); "
+                            "allowed: a readable UTF-8 TOML file") from None
+    try:
+        text = raw.decode("utf-8")   # TOML is UTF-8 by definition (toml.io, "Spec")
+    except UnicodeDecodeError as exc:
+        what = ("is UTF-16/32 (it starts with a byte-order mark)" if raw[:2] in (b"\xff\xfe", b"\xfe\xff")
+                else f"is not UTF-8 text (byte {raw[exc.start]:#04x} at offset {exc.start})")
+        raise ScenarioError(f"scenario file {str(p)!r}: {what}; allowed: a UTF-8 TOML file") from None
+    try:
+        doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"scenario file {str(p)!r}: not valid TOML ({exc})") from None
     return scenario_from_dict(doc, base_dir=p.parent)
