@@ -68,3 +68,39 @@ def test_start_under_the_terrain_says_below():
     # 1 unit above the ground is above it, but under the 3-unit clearance
     with pytest.raises(ue.ScenarioError, match=r"too close to the terrain \(clearance 1 < min_clearance 3\)"):
         sc.replace(starts=[[0.0, 0.0, ground + 1.0]])
+
+
+# ---------------------------------------------------------------------- procedural parameters
+
+
+@pytest.mark.parametrize("kwargs, name, allowed", [
+    (dict(safe_separation=float("nan")), "safe_separation", "allowed: [0"),
+    (dict(safe_separation=-1.0), "safe_separation", "allowed: [0"),
+    (dict(n_waypoints=1), "n_waypoints", "allowed: an integer in [2, 200]"),
+    (dict(n_waypoints=2.5), "n_waypoints", "allowed: an integer"),
+    (dict(n_samples=3), "n_samples", "allowed: an integer in [4, "),
+    (dict(max_tries=0), "max_tries", "allowed: an integer >= 1"),
+    (dict(safe_separation=1e6), "safe_separation", "allowed: safe_separation <= 132.2 for n_uav = 2"),
+])
+def test_random_scenario_bad_parameters_are_named_up_front(kwargs, name, allowed):
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError) as info:
+        ue.random_scenario(0, "hard", 2, **kwargs)
+    assert time.perf_counter() - t0 < 1.0            # refused before any draw (was 17 s for 1e6)
+    msg = str(info.value)
+    assert msg.startswith("random_scenario: ") and name in msg and allowed in msg
+    assert "draws" not in msg
+
+
+def test_max_separation_is_a_necessary_bound():
+    from uavplan_env.procedural import max_separation
+
+    assert max_separation(1) == float("inf")
+    assert ue.random_scenario(0, "hard", 1, safe_separation=1e6).n_uav == 1     # no pair to separate
+    # two points at opposite corners of the 10 x 90 x 99 slab are its diagonal apart
+    assert max_separation(2) == pytest.approx(np.sqrt(10**2 + 90**2 + 99**2) - 2.0)
+    limits = [max_separation(n) for n in range(2, 9)]
+    assert all(a >= b for a, b in zip(limits, limits[1:]))                      # more UAVs, less room
+    # the limit is necessary, not sufficient: a separation well inside it still draws
+    sc = ue.random_scenario(3, "easy", 3, safe_separation=20.0)
+    assert sc.safe_separation == 20.0

@@ -18,6 +18,12 @@ clear of every threat by 2 units, and UAVs' starts and goals are at least ``safe
 apart. Everything comes from the one generator, so the same seed gives the same scenario.
 A drawn world is not guaranteed to be solvable (the straight path is usually blocked at
 medium and hard), like the built-ins.
+
+Bad parameters raise :class:`~uavplan_env.scenario.ScenarioError` (a ``ValueError``) naming the
+parameter and its allowed range before anything is drawn: ``n_waypoints``, ``n_samples`` and
+``safe_separation`` take the ranges of the :class:`~uavplan_env.scenario.Scenario` fields of the
+same names; a fleet separation no draw can meet (above :func:`max_separation`, computed from
+the size of the slab the starts and goals are drawn in) is refused at once.
 """
 
 from __future__ import annotations
@@ -27,7 +33,7 @@ import numpy as np
 from uavplan_env.scenario import Scenario, ScenarioError
 from uavplan_env.terrain import Terrain
 
-__all__ = ["DIFFICULTIES", "random_scenario"]
+__all__ = ["DIFFICULTIES", "max_separation", "random_scenario"]
 
 DIFFICULTIES = {
     "easy": dict(peaks=5, radars=1, nofly=1, theta=75.0, h=(20.0, 60.0), R=(10.0, 20.0), nfR=(4.0, 8.0)),
@@ -35,6 +41,33 @@ DIFFICULTIES = {
     "hard": dict(peaks=15, radars=5, nofly=5, theta=45.0, h=(40.0, 95.0), R=(15.0, 30.0), nfR=(5.0, 10.0)),
 }
 _MARGIN = 2.0
+# the region one UAV's start (or goal) is drawn in: depth along the flight axis, width across it,
+# height (z in [0, 99]); see max_separation
+_SLAB = (10.0, 90.0, 99.0)
+
+
+def max_separation(n_uav: int) -> float:
+    """The largest ``safe_separation`` at which ``n_uav`` starts can be drawn in ``_SLAB`` at all.
+
+    A necessary condition on ``d = safe_separation + 2`` (``inf`` for one UAV, which has no pair):
+    ``d`` at most the slab's diagonal, and ``n_uav`` disjoint balls of diameter ``d`` centred in
+    the slab fit in the slab grown by ``d/2``: ``n_uav * pi/6 * d**3 <= (a + d)(b + d)(c + d)``.
+    That cubic has one positive root (one sign change); bisection finds it.
+    """
+    if n_uav < 2:
+        return float("inf")
+    a, b, c = _SLAB
+
+    def packs(d: float) -> bool:
+        return n_uav * np.pi / 6.0 * d ** 3 <= (a + d) * (b + d) * (c + d)
+
+    lo, hi = 0.0, float(np.sqrt(a * a + b * b + c * c))
+    if packs(hi):
+        return hi - _MARGIN
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if packs(mid) else (lo, mid)
+    return lo - _MARGIN
 
 
 def _clear(p: np.ndarray, radars: np.ndarray, nofly: np.ndarray) -> bool:
@@ -63,6 +96,20 @@ def random_scenario(seed_or_generator, difficulty: str = "easy", n_uav: int = 1,
         raise ValueError(f"difficulty: got {difficulty!r}; allowed: {' | '.join(DIFFICULTIES)}")
     if isinstance(n_uav, bool) or not isinstance(n_uav, (int, np.integer)) or not 1 <= n_uav <= 8:
         raise ValueError(f"n_uav: got {n_uav!r}; allowed: an integer in [1, 8]")
+    if isinstance(max_tries, bool) or not isinstance(max_tries, (int, np.integer)) or max_tries < 1:
+        raise ValueError(f"random_scenario: max_tries: got {max_tries!r}; allowed: an integer >= 1")
+    try:   # the Scenario fields' own ranges (one definition): a probe world on the default map
+        Scenario(starts=[[5.0, 5.0, 50.0]], goals=[[95.0, 95.0, 50.0]], n_waypoints=n_waypoints,
+                 n_samples=n_samples, safe_separation=safe_separation)
+    except ScenarioError as exc:
+        raise ScenarioError(f"random_scenario: {exc}") from None
+    limit = max_separation(int(n_uav))
+    if safe_separation > limit:
+        raise ScenarioError(
+            f"random_scenario: safe_separation: {safe_separation:g} is too large for {n_uav} UAVs, whose starts "
+            f"(pairwise at least safe_separation + {_MARGIN:g} apart) are drawn in a "
+            f"{' x '.join(f'{v:g}' for v in _SLAB)} slab along a map edge; "
+            f"allowed: safe_separation <= {limit:.1f} for n_uav = {n_uav}")
     cfg = DIFFICULTIES[difficulty]
     for _ in range(max_tries):
         k = cfg["peaks"]
@@ -105,4 +152,5 @@ def random_scenario(seed_or_generator, difficulty: str = "easy", n_uav: int = 1,
             )
         except ScenarioError:
             continue
-    raise RuntimeError(f"random_scenario: no valid {difficulty} scenario with {n_uav} UAVs in {max_tries} draws")
+    raise RuntimeError(f"random_scenario: no valid {difficulty} scenario with {n_uav} UAVs in {max_tries} draws "
+                       f"(safe_separation {safe_separation:g}: a smaller one, fewer UAVs or more max_tries may do)")
