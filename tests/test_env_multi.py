@@ -15,6 +15,7 @@ from pettingzoo.utils.conversions import parallel_to_aec
 
 import uavplan_env as ue
 from uavplan_env import multi_uav_v0
+from uavplan_env.envs.info import reason_string
 
 K = 4
 M = 3  # paper-three
@@ -86,11 +87,12 @@ def test_sequential_returns_sum_to_minus_fleet_cost(actions):
         info = infos[f"uav_{m}"]
         assert math.isclose(returns[f"uav_{m}"], -float(res.per_uav_total[0, m]), rel_tol=1e-9, abs_tol=1e-9)
         assert info["cost"] == pytest.approx(float(res.per_uav_total[0, m]), rel=1e-12)
-        assert info["cost_terms"] == pytest.approx({k: float(v[0, m]) for k, v in res.per_uav_terms.items()}, rel=1e-12)
+        assert {t: info[f"cost_{t}"] for t in ue.TERMS} == pytest.approx(
+            {k: float(v[0, m]) for k, v in res.per_uav_terms.items()}, rel=1e-12)
         assert info["fleet_cost"] == pytest.approx(float(res.total[0]), rel=1e-12)
-        assert info["feasible"] == bool(res.feasible[0]) and info["reason"] == str(res.reason[0])
+        assert info["feasible"] == bool(res.feasible[0]) and reason_string(info["reason_code"]) == str(res.reason[0])
         assert info["uav_feasible"] == bool(res.per_uav_feasible[0, m])
-        assert info["uav_reason"] == str(res.per_uav_reason[0, m])
+        assert reason_string(info["uav_reason_code"]) == str(res.per_uav_reason[0, m])
 
 
 def test_one_shot_rewards_are_the_per_uav_costs():
@@ -114,7 +116,7 @@ def test_collision_is_charged_to_the_pair_involved():
     sc = ue.load_scenario("paper-three")
     env = multi_uav_v0.parallel_env(scenario=sc, n_waypoints=K)
     rewards, infos, _ = rollout(env, [{a: np.zeros(3, np.float32) for a in env.possible_agents}] * K)
-    coll = [infos[f"uav_{m}"]["cost_terms"]["collision"] for m in range(M)]
+    coll = [infos[f"uav_{m}"]["cost_collision"] for m in range(M)]
     res = ue.PathCost(env.scenario)(np.stack([infos[f"uav_{m}"]["waypoints"] for m in range(M)])[None])
     np.testing.assert_allclose(coll, res.per_uav_terms["collision"][0], rtol=1e-12)
     assert sum(coll) == pytest.approx(float(res.terms["collision"][0]), rel=1e-12)
@@ -164,6 +166,25 @@ def test_reset_option_swaps_the_fleet_scenario():
     assert env.scenario.n_waypoints == K
     with pytest.raises(ValueError, match="has 4 UAVs but this env needs exactly 3"):
         env.reset(options={"scenario": "crossing-fleet"})  # the agents are fixed at construction
+
+
+def test_fleet_reset_options_and_rich_info():
+    env = multi_uav_v0.parallel_env(n_waypoints=K, info="rich")
+    with pytest.raises(ValueError, match=r"unknown key 'bogus'; allowed keys: 'scenario'"):
+        env.reset(options={"bogus": 1})
+    with pytest.raises(ValueError, match=r"unknown argument\(s\) 'nope'"):
+        multi_uav_v0.parallel_env(nope=1)
+    env.reset(seed=0)
+    _, _, _, _, infos = env.step({a: np.ones(3, np.float32) for a in env.agents})
+    for info in infos.values():
+        assert info["reason"] == reason_string(info["reason_code"])
+        assert info["uav_reason"] == reason_string(info["uav_reason_code"])
+        assert info["cost_terms"] == {t: info[f"cost_{t}"] for t in ue.TERMS}
+    flat = multi_uav_v0.parallel_env(n_waypoints=K)
+    flat.reset(seed=0)
+    _, _, _, _, fi = flat.step({a: np.ones(3, np.float32) for a in flat.agents})
+    assert set(infos["uav_0"]) - set(fi["uav_0"]) == {"cost_terms", "reason", "uav_reason"}
+    assert all(isinstance(v, (bool, int, float, np.ndarray)) for v in fi["uav_0"].values())
 
 
 def test_randomized_fleet_scenarios_follow_the_seed():

@@ -15,6 +15,8 @@ from hypothesis import strategies as st
 import uavplan_env as ue
 from uavplan_env import spline
 from uavplan_env.envs import UAVPathEnv
+from uavplan_env.envs.config import EnvConfig, EnvConfigError
+from uavplan_env.envs.info import reason_code, reason_codes, reason_string, reason_table
 from uavplan_env.envs.observation import observation_size
 
 IDS = ["uavplan/UAVPath-v0", "uavplan/UAVPathOneShot-v0"]
@@ -83,7 +85,7 @@ def test_sequential_return_equals_minus_cost_of_flown_path(actions):
     assert math.isclose(undiscounted(rewards), -cost, rel_tol=1e-9)
     assert infos[-1]["cost"] == pytest.approx(cost, rel=1e-12)
     terms = ue.PathCost(env.unwrapped.scenario)(infos[-1]["waypoints"][None, None]).terms
-    assert infos[-1]["cost_terms"] == pytest.approx({k: float(v[0]) for k, v in terms.items()}, rel=1e-12)
+    assert {t: infos[-1][f"cost_{t}"] for t in ue.TERMS} == pytest.approx({k: float(v[0]) for k, v in terms.items()}, rel=1e-12)
 
 
 @settings(max_examples=15, deadline=None)
@@ -100,7 +102,7 @@ def test_one_shot_reward_is_minus_cost_of_decoded_path(action, seed):
     assert rewards[0] == pytest.approx(-float(res.total[0]), rel=1e-12)
     assert infos[-1]["feasible"] == bool(res.feasible[0])
     assert infos[-1]["is_success"] == infos[-1]["feasible"]
-    assert infos[-1]["reason"] == str(res.reason[0])
+    assert reason_string(infos[-1]["reason_code"]) == str(res.reason[0])
 
 
 def test_each_reward_is_the_drop_of_the_completed_path_cost():
@@ -196,6 +198,70 @@ def test_bad_arguments_name_the_argument():
         gym.make("uavplan/UAVPath-v0", scenario="paper-three")
     with pytest.raises(ValueError, match="scenario"):
         gym.make("uavplan/UAVPath-v0", scenario="no-such-scenario")
+    with pytest.raises(EnvConfigError, match=r"unknown argument\(s\) 'bogus'; allowed: scenario, n_waypoints"):
+        gym.make("uavplan/UAVPath-v0", bogus=1)
+    with pytest.raises(ValueError, match="info must be one of"):
+        gym.make("uavplan/UAVPathOneShot-v0", info="verbose")
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_unknown_reset_option_names_it_and_the_allowed_keys(env_id):
+    env = gym.make(env_id, n_waypoints=K)
+    with pytest.raises(ValueError, match=r"unknown key 'bogus'; allowed keys: 'scenario'"):
+        env.reset(options={"bogus": 1})
+    with pytest.raises(ValueError, match="reset options must be a dict"):
+        env.reset(options=["scenario"])
+    env.reset(options={})  # empty is fine
+
+
+def test_config_object_defaults_are_written_once():
+    """gym.make kwargs, config=EnvConfig(...) and the signature defaults are one and the same."""
+    a = gym.make("uavplan/UAVPath-v0").unwrapped
+    assert a.config == EnvConfig()
+    b = gym.make("uavplan/UAVPath-v0", config=EnvConfig(n_waypoints=K), move_scale=2.0).unwrapped
+    assert b.config == EnvConfig(n_waypoints=K, move_scale=2.0) and b.n_waypoints == K
+    assert EnvConfig(n_waypoints=np.int64(3)).n_waypoints == 3
+    with pytest.raises(EnvConfigError, match="config must be an EnvConfig"):
+        UAVPathEnv("paper-single")
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_flat_info_is_numeric_and_rich_info_adds_the_readable_keys(env_id):
+    flat = gym.make(env_id, n_waypoints=K, scenario="dense-threats")
+    rich = gym.make(env_id, n_waypoints=K, scenario="dense-threats", info="rich")
+    actions = np.random.default_rng(5).uniform(-1, 1, (K, *flat.action_space.shape)).astype(np.float32)
+    _, _, fi, _ = rollout(flat, actions, seed=0)
+    _, _, ri, _ = rollout(rich, actions, seed=0)
+    for f, r in zip(fi[1:], ri[1:], strict=True):
+        for key, value in f.items():  # flat: numbers and fixed-shape float arrays only
+            assert isinstance(value, (bool, int, float, np.ndarray)), key
+            np.testing.assert_array_equal(value, r[key])
+        assert set(r) - set(f) == {"cost_terms", "reason"}
+        assert r["cost_terms"] == {t: f[f"cost_{t}"] for t in ue.TERMS}
+        assert r["reason"] == reason_string(f["reason_code"]) and f["feasible"] == (f["reason_code"] == 0)
+        assert f["waypoints"].shape == (K, 3)
+        # the info's path is the completed path its cost scores, at every step
+        assert f["cost"] == pytest.approx(rescore(flat, f["waypoints"]), rel=1e-12)
+
+
+def test_reason_codes_are_the_category_bits():
+    table = reason_table()
+    assert len(table) == 2 ** len(ue.CATEGORIES) and table[0] == ""
+    for i, c in enumerate(ue.CATEGORIES):  # one bit per category, in CATEGORIES order
+        assert reason_code(c) == 1 << i and reason_string(1 << i) == c
+    both = f"{ue.CATEGORIES[0]}+{ue.CATEGORIES[-1]}"
+    assert reason_code(both) == 1 | 1 << (len(ue.CATEGORIES) - 1)
+    np.testing.assert_array_equal(reason_codes(np.array([["", both]])), [[0, reason_code(both)]])
+    with pytest.raises(ValueError, match="unknown reason 'nope'"):
+        reason_codes(np.array(["", "nope"]))
+    # the code of every result string the cost model emits on a random population
+    sc = ue.load_scenario("dense-threats")
+    prob = ue.PlanningProblem(sc)
+    X = prob.lower + np.random.default_rng(0).random((64, prob.dim)) * (prob.upper - prob.lower)
+    res = prob.evaluate(X)
+    codes = reason_codes(res.reason)
+    assert [reason_string(c) for c in codes] == [str(r) for r in res.reason]
+    assert ((codes == 0) == np.asarray(res.feasible)).all()
 
 
 # ---------------------------------------------------------------------- scenarios, determinism

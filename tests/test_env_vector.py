@@ -45,10 +45,11 @@ def assert_same(a, b, path="info"):
         np.testing.assert_array_equal(a, b, err_msg=path)
 
 
+@pytest.mark.parametrize("info", ["flat", "rich"])
 @pytest.mark.parametrize("autoreset_mode", ["NextStep", "SameStep"])
 @pytest.mark.parametrize("env_id,n_steps", [("uavplan/UAVPath-v0", 2 * K + 3), ("uavplan/UAVPathOneShot-v0", 5)])
-def test_native_vector_env_matches_sync_vector_env(env_id, n_steps, autoreset_mode):
-    native, sync = make_pair(env_id, autoreset_mode, n_waypoints=K)
+def test_native_vector_env_matches_sync_vector_env(env_id, n_steps, autoreset_mode, info):
+    native, sync = make_pair(env_id, autoreset_mode, n_waypoints=K, info=info)
     assert isinstance(native.unwrapped, (UAVPathVectorEnv, UAVPathOneShotVectorEnv))
     assert native.single_observation_space == sync.single_observation_space
     assert native.single_action_space == sync.single_action_space
@@ -119,6 +120,10 @@ def test_vector_errors():
         UAVPathVectorEnv(num_envs=2, n_waypoints=K, max_episode_steps=K - 1)
     with pytest.raises(ValueError, match="num_envs"):
         UAVPathVectorEnv(num_envs=0)
+    with pytest.raises(ValueError, match=r"unknown key 'bogus'; allowed keys: 'scenario', 'reset_mask'"):
+        env.reset(options={"bogus": 1})
+    with pytest.raises(ValueError, match=r"unknown argument\(s\) 'bogus'"):
+        UAVPathVectorEnv(num_envs=2, bogus=1)
 
 
 def test_reset_option_scenario_applies_to_every_copy():

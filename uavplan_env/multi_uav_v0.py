@@ -10,9 +10,8 @@ Action shape         ``(3,)`` per agent and step (``one_shot=True``: ``(3 * n_wa
 Action values        [-1, 1] (clipped), float32
 Observation shape    ``(8 + G*G + 5*T + 3*(M-1),)`` float32, finite bounds
 Rewards              per agent its share of the fleet cost; the agents' returns sum to -(fleet cost)
-Arguments            ``scenario``, ``n_waypoints``, ``one_shot``, ``randomize``, ``difficulty``,
-                     ``move_scale``, ``terrain_grid``, ``terrain_spacing``, ``n_threats``,
-                     ``render_mode``, ``max_cycles``
+Arguments            the fields of ``uavplan_env.envs.config.EnvConfig`` plus ``one_shot``,
+                     ``max_cycles`` (defaults written once there)
 ===================  ===========================================================================
 
 The implementation, with the full documentation, is :class:`uavplan_env.envs.fleet.FleetParallelEnv`.

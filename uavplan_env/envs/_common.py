@@ -1,4 +1,4 @@
-"""Helpers shared by every env: scenario resolution and models, action checks, info dictionaries.
+"""Helpers shared by every env: scenario resolution and models, action and reset-option checks.
 
 Nothing here depends on Gymnasium or PettingZoo; the env classes are thin layers over these
 functions and over :mod:`uavplan_env.envs.core`.
@@ -11,11 +11,6 @@ from typing import Any
 import numpy as np
 
 from uavplan_env.envs.observation import ObservationBuilder
-
-#: The cost terms reported by :class:`uavplan_env.PathCost` (before weights).
-TERM_KEYS = ("path", "height", "curve", "threat", "collision")
-
-DIFFICULTIES = ("easy", "medium", "hard")
 
 
 def resolve_scenario(scenario: Any, *, n_waypoints: int | None, n_uav: int | None, what: str):
@@ -72,37 +67,20 @@ def scenario_models(sc, layout: tuple[int, float, int], n_uav: int):
     return cost, problem, ObservationBuilder(sc, cost, *layout, n_uav=n_uav)
 
 
-def check_n_waypoints(n_waypoints: Any) -> int | None:
-    """Validate the ``n_waypoints`` argument (None or an int >= 1)."""
-    if n_waypoints is None:
-        return None
-    if isinstance(n_waypoints, bool) or not isinstance(n_waypoints, (int, np.integer)):
-        raise ValueError(f"n_waypoints must be an int >= 1 or None, got {n_waypoints!r}")
-    if n_waypoints < 1:
-        raise ValueError(f"n_waypoints must be an int >= 1 or None, got {n_waypoints!r}")
-    return int(n_waypoints)
+def check_reset_options(options: Any, allowed: tuple[str, ...], tolerated: tuple[str, ...] = ()) -> dict[str, Any]:
+    """Validate ``reset(options=...)``: None or a mapping whose keys are all in ``allowed``.
 
-
-def check_flag(name: str, value: Any) -> bool:
-    """Validate a True/False argument."""
-    if not isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{name} must be True or False, got {value!r}")
-    return bool(value)
-
-
-def check_move_scale(move_scale: Any) -> float:
-    """Validate ``move_scale`` (a finite number > 0)."""
-    ok = isinstance(move_scale, (int, float, np.integer, np.floating)) and not isinstance(move_scale, bool)
-    if not ok or not np.isfinite(move_scale) or move_scale <= 0:
-        raise ValueError(f"move_scale must be a finite number > 0, got {move_scale!r}")
-    return float(move_scale)
-
-
-def check_difficulty(difficulty: Any) -> str:
-    """Validate the ``difficulty`` argument of randomised envs."""
-    if difficulty not in DIFFICULTIES:
-        raise ValueError(f"difficulty must be one of {DIFFICULTIES}, got {difficulty!r}")
-    return str(difficulty)
+    Returns a plain dict copy without the ``tolerated`` keys (accepted and ignored). Raises
+    ``ValueError`` naming the unknown option and the allowed keys.
+    """
+    if options is None:
+        return {}
+    if not isinstance(options, dict):
+        raise ValueError(f"reset options must be a dict or None, got {type(options).__name__}")
+    unknown = [k for k in options if k not in allowed and k not in tolerated]
+    if unknown:
+        raise ValueError(f"reset options: unknown key {unknown[0]!r}; allowed keys: {', '.join(map(repr, allowed))}")
+    return {k: v for k, v in options.items() if k in allowed}
 
 
 def check_action(action: Any, shape: tuple[int, ...], what: str = "action") -> np.ndarray:
@@ -120,27 +98,6 @@ def check_action(action: Any, shape: tuple[int, ...], what: str = "action") -> n
     if not np.isfinite(a).all():
         raise ValueError(f"{what} contains NaN or infinite values; every entry must be finite")
     return np.minimum(np.maximum(a, -1.0), 1.0)
-
-
-def cost_info(res, i: int, u: int | None = None) -> dict[str, Any]:
-    """The info entries for copy ``i`` (and UAV ``u``, or the whole fleet) of a ``CostResult``.
-
-    Keys: ``cost`` (float, the total; per-UAV share when ``u`` is given), ``cost_terms``
-    (dict term -> float, before weights), ``feasible`` (bool), ``reason`` (str, "" if feasible).
-    Fresh Python objects each call, so infos never share mutable data.
-    """
-    if u is None:
-        total = float(res.total[i])
-        terms = {k: float(res.terms[k][i]) for k in TERM_KEYS}
-    else:
-        total = float(res.per_uav_total[i, u])
-        terms = {k: float(res.per_uav_terms[k][i, u]) for k in TERM_KEYS}
-    return {
-        "cost": total,
-        "cost_terms": terms,
-        "feasible": bool(res.feasible[i]),
-        "reason": str(res.reason[i]),
-    }
 
 
 class NotResetError(RuntimeError):

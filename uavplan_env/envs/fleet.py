@@ -10,11 +10,16 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
 from uavplan_env.envs import _common as C
+from uavplan_env.envs.config import EnvConfig, EnvConfigError, make_config
 from uavplan_env.envs.core import OneShotDecoder, SequentialPlanner
-from uavplan_env.envs.observation import check_layout, observation_bounds
+from uavplan_env.envs.info import cost_info, reason_code
+from uavplan_env.envs.observation import observation_bounds
 from uavplan_env.envs.rendering import RENDER_FPS, RENDER_MODES, EnvRenderer
 
-DEFAULT_FLEET_SCENARIO = "paper-three"
+RESET_OPTIONS = ("scenario",)
+# PettingZoo's api_test / parallel_api_test probe reset's signature with options={"options": 1}:
+# that one key is accepted and ignored, every other unknown key raises
+PROBE_OPTIONS = ("options",)
 
 
 class FleetParallelEnv(ParallelEnv):
@@ -55,7 +60,9 @@ class FleetParallelEnv(ParallelEnv):
     ## Starting State
 
     Every UAV at its start. ``randomize=True`` draws a procedural M-UAV scenario of ``difficulty``
-    per ``reset(seed=...)``; ``reset(options={"scenario": ...})`` swaps it.
+    per ``reset(seed=...)``; ``reset(options={"scenario": ...})`` swaps it. Other keys raise
+    ``ValueError`` naming the allowed ones, except ``"options"``, the key PettingZoo's own API
+    checkers probe ``reset`` with (accepted and ignored).
 
     ## Episode End
 
@@ -64,23 +71,26 @@ class FleetParallelEnv(ParallelEnv):
 
     ## Info
 
-    Per agent, every step: ``cost`` and ``cost_terms`` of *its own* path (its shares of the
-    completed fleet's terms, collision split between the pair involved), ``fleet_cost``,
-    ``feasible`` / ``reason`` (the fleet's verdict), ``uav_feasible`` / ``uav_reason`` (its own
-    path's verdict, separation counted for both UAVs of a pair), ``is_success`` (True on the last step of a
-    feasible fleet), ``step``; on the last step ``waypoints`` ``(K, 3)``, its flown waypoints.
+    Per agent, every step, flat and numeric by default (:mod:`uavplan_env.envs.info`): ``cost``
+    and ``cost_<term>`` of *its own* path (its shares of the completed fleet's terms, collision
+    split between the pair involved), ``fleet_cost``, ``feasible`` / ``reason_code`` (the fleet's
+    verdict), ``uav_feasible`` / ``uav_reason_code`` (its own path's verdict, separation counted
+    for both UAVs of a pair), ``is_success`` (True on the last step of a feasible fleet),
+    ``step`` and ``waypoints`` ``(K, 3)``, its completed (on the last step: flown) waypoints.
+    ``info="rich"`` adds ``cost_terms``, ``reason`` and ``uav_reason``.
 
     ## Arguments
 
     ```python
     uavplan_env.multi_uav_v0.parallel_env(scenario="paper-three", n_waypoints=None, one_shot=False,
         randomize=False, difficulty="easy", move_scale=1.5, terrain_grid=5, terrain_spacing=0.06,
-        n_threats=3, render_mode=None)
+        n_threats=3, render_mode=None, info="flat", max_cycles=None)
     ```
 
-    ``scenario``: name, TOML path or ``Scenario``; the fleet size M is the scenario's (procedural
-    scenarios keep it). Others as ``UAVPath-v0``. ``max_cycles`` is accepted for
-    ``pettingzoo.make`` and must be None or at least the episode length.
+    The fields of :class:`uavplan_env.envs.config.EnvConfig` (``scenario``: name, TOML path or
+    ``Scenario``; the fleet size M is the scenario's, and procedural scenarios keep it), plus
+    ``one_shot`` and ``max_cycles`` (accepted for ``pettingzoo.make``; None or at least the
+    episode length).
 
     ## Version History
 
@@ -90,20 +100,19 @@ class FleetParallelEnv(ParallelEnv):
     metadata = {"name": "multi_uav_v0", "render_modes": RENDER_MODES, "render_fps": RENDER_FPS,
                 "is_parallelizable": True}
 
-    def __init__(self, scenario: Any = DEFAULT_FLEET_SCENARIO, n_waypoints: int | None = None, one_shot: bool = False,
-                 randomize: bool = False, difficulty: str = "easy", move_scale: float = 1.5, terrain_grid: int = 5,
-                 terrain_spacing: float = 0.06, n_threats: int = 3, render_mode: str | None = None,
-                 max_cycles: int | None = None):
-        n_waypoints = C.check_n_waypoints(n_waypoints)
-        self.one_shot = C.check_flag("one_shot", one_shot)
-        self.randomize = C.check_flag("randomize", randomize)
-        self.difficulty = C.check_difficulty(difficulty)
-        self.move_scale = C.check_move_scale(move_scale)
-        check_layout(terrain_grid, terrain_spacing, n_threats)
-        self._layout = (int(terrain_grid), float(terrain_spacing), int(n_threats))
-        self._renderer = EnvRenderer(render_mode)
+    def __init__(self, config: EnvConfig | dict | None = None, one_shot: bool = False,
+                 max_cycles: int | None = None, **kwargs: Any):
+        self.config = cfg = make_config(config, kwargs, type(self).__name__)
+        if not isinstance(one_shot, (bool, np.bool_)):
+            raise EnvConfigError(f"one_shot must be True or False, got {one_shot!r}")
+        self.one_shot = bool(one_shot)
+        self.randomize = cfg.randomize
+        self.difficulty = cfg.difficulty
+        self.move_scale = cfg.move_scale
+        self._renderer = EnvRenderer(cfg.render_mode)
         self.render_mode = self._renderer.mode
-        sc = C.resolve_scenario(scenario, n_waypoints=n_waypoints, n_uav=None, what="scenario")
+        sc = C.resolve_scenario(cfg.scenario_or_default("fleet"), n_waypoints=cfg.n_waypoints, n_uav=None,
+                                what="scenario")
         self.n_uav = sc.n_uav
         self.n_waypoints = int(sc.n_waypoints)
         self.episode_length = 1 if self.one_shot else self.n_waypoints
@@ -112,7 +121,7 @@ class FleetParallelEnv(ParallelEnv):
         self.max_cycles = max_cycles
         self.possible_agents = [f"uav_{i}" for i in range(self.n_uav)]
         self.agents: list[str] = []
-        low, high = observation_bounds(terrain_grid, n_threats, self.n_uav)
+        low, high = observation_bounds(cfg.terrain_grid, cfg.n_threats, self.n_uav)
         shape = (3 * self.n_waypoints,) if self.one_shot else (3,)
         self._action_shape = shape
         self.observation_spaces = {a: spaces.Box(low, high, dtype=np.float32) for a in self.possible_agents}
@@ -145,7 +154,7 @@ class FleetParallelEnv(ParallelEnv):
 
     def _set_scenario(self, sc) -> None:
         self._scenario = sc
-        self.cost, self.problem, self._builder = C.scenario_models(sc, self._layout, self.n_uav)
+        self.cost, self.problem, self._builder = C.scenario_models(sc, self.config.layout, self.n_uav)
         self._starts = np.asarray(sc.starts, dtype=np.float64)
         self._goals = np.asarray(sc.goals, dtype=np.float64)
         if self.one_shot:
@@ -168,7 +177,7 @@ class FleetParallelEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None):
         if seed is not None:
             self._np_random, _ = seeding.np_random(seed)
-        option = options.get("scenario") if options else None
+        option = C.check_reset_options(options, RESET_OPTIONS, PROBE_OPTIONS).get("scenario")
         sc = C.scenario_for_reset(option, self.randomize, lambda: self.np_random, self.difficulty,
                                   self.n_waypoints, self.n_uav)
         if sc is not None:
@@ -212,16 +221,19 @@ class FleetParallelEnv(ParallelEnv):
         obs = self._observations(pos, frac)
         rewards, infos = {}, {}
         fleet_cost = float(res.total[0])
+        rich = self.config.rich_info
         for i, agent in enumerate(self.possible_agents):
             rewards[agent] = float(reward[0, i])
-            info = C.cost_info(res, 0, u=i)
+            info = cost_info(res, 0, u=i, rich=rich)
             info["fleet_cost"] = fleet_cost
             info["uav_feasible"] = bool(res.per_uav_feasible[0, i])
-            info["uav_reason"] = str(res.per_uav_reason[0, i])
+            uav_reason = str(res.per_uav_reason[0, i])
+            info["uav_reason_code"] = reason_code(uav_reason)
+            if rich:
+                info["uav_reason"] = uav_reason
             info["is_success"] = bool(done and info["feasible"])
             info["step"] = step
-            if done:
-                info["waypoints"] = np.array(flown[i], dtype=np.float64)
+            info["waypoints"] = np.array(flown[i], dtype=np.float64)
             infos[agent] = info
         terminations = {a: done for a in self.possible_agents}
         truncations = {a: False for a in self.possible_agents}

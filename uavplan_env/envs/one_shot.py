@@ -8,8 +8,10 @@ import numpy as np
 from gymnasium import spaces
 
 from uavplan_env.envs import _common as C
+from uavplan_env.envs.config import EnvConfig
 from uavplan_env.envs.core import OneShotDecoder
-from uavplan_env.envs.single_uav import DEFAULT_SCENARIO, SingleUAVBase
+from uavplan_env.envs.info import cost_info
+from uavplan_env.envs.single_uav import SingleUAVBase
 
 
 class UAVPathOneShotEnv(SingleUAVBase):
@@ -43,7 +45,7 @@ class UAVPathOneShotEnv(SingleUAVBase):
     ## Starting State
 
     As ``UAVPath-v0``: the scenario's start; ``randomize=True`` draws a procedural scenario per
-    reset from ``self.np_random``; ``reset(options={"scenario": ...})`` swaps it.
+    reset from ``self.np_random``; ``reset(options={"scenario": ...})`` swaps it (other keys raise).
 
     ## Episode End
 
@@ -52,31 +54,30 @@ class UAVPathOneShotEnv(SingleUAVBase):
 
     ## Info
 
-    ``cost``, ``cost_terms`` (term -> float, before weights), ``feasible``, ``reason``,
-    ``is_success`` (= ``feasible``), ``step`` (1) and ``waypoints`` ``(K, 3)`` in world units.
+    As ``UAVPath-v0`` (flat and numeric by default): ``cost``, ``cost_<term>``, ``feasible``,
+    ``reason_code``, ``is_success`` (= ``feasible``), ``step`` (1) and ``waypoints`` ``(K, 3)``
+    in world units; ``info="rich"`` adds ``cost_terms`` and ``reason``.
 
     ## Arguments
 
     ```python
     gym.make("uavplan/UAVPathOneShot-v0", scenario="paper-single", n_waypoints=None,
              randomize=False, difficulty="easy", terrain_grid=5, terrain_spacing=0.06,
-             n_threats=3, render_mode=None)
+             n_threats=3, render_mode=None, info="flat")
     ```
 
-    As ``UAVPath-v0`` (no ``move_scale``). ``gym.make_vec(..., vectorization_mode=
-    "vector_entry_point")`` gives :class:`uavplan_env.envs.vector.UAVPathOneShotVectorEnv`, which
-    scores all copies with one batched cost call.
+    The fields of :class:`uavplan_env.envs.config.EnvConfig`, as ``UAVPath-v0`` (``move_scale``
+    is accepted and ignored). ``gym.make_vec(..., vectorization_mode="vector_entry_point")``
+    gives :class:`uavplan_env.envs.vector.UAVPathOneShotVectorEnv`, which scores all copies with
+    one batched cost call.
 
     ## Version History
 
     * v0: initial version.
     """
 
-    def __init__(self, scenario: Any = DEFAULT_SCENARIO, n_waypoints: int | None = None, randomize: bool = False,
-                 difficulty: str = "easy", terrain_grid: int = 5, terrain_spacing: float = 0.06,
-                 n_threats: int = 3, render_mode: str | None = None):
-        super().__init__(scenario, n_waypoints, randomize, difficulty, terrain_grid, terrain_spacing,
-                         n_threats, render_mode)
+    def __init__(self, config: EnvConfig | dict | None = None, **kwargs: Any):
+        super().__init__(config, **kwargs)
         self._shape = (3 * self.n_waypoints,)
         self.action_space = spaces.Box(-1.0, 1.0, self._shape, dtype=np.float32)
         self._done = True
@@ -105,7 +106,7 @@ class UAVPathOneShotEnv(SingleUAVBase):
         a = C.check_action(action, self._shape)
         wp = self._decoder.waypoints(a[None])
         res = self.cost(wp)
-        info = C.cost_info(res, 0)
+        info = cost_info(res, 0, rich=self.config.rich_info)
         info["is_success"] = info["feasible"]
         info["step"] = 1
         info["waypoints"] = np.array(wp[0, 0], dtype=np.float64)

@@ -9,39 +9,30 @@ import numpy as np
 from gymnasium import spaces
 
 from uavplan_env.envs import _common as C
+from uavplan_env.envs.config import EnvConfig, make_config
 from uavplan_env.envs.core import SequentialPlanner
-from uavplan_env.envs.observation import check_layout, observation_bounds
+from uavplan_env.envs.info import cost_info
+from uavplan_env.envs.observation import observation_bounds
 from uavplan_env.envs.rendering import RENDER_FPS, RENDER_MODES, EnvRenderer
 
-DEFAULT_SCENARIO = "paper-single"
+RESET_OPTIONS = ("scenario",)
 
 
 class SingleUAVBase(gym.Env):
-    """Scenario handling shared by the two single-UAV envs (see their docstrings)."""
+    """Configuration and scenario handling shared by the two single-UAV envs (see their docstrings)."""
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": RENDER_FPS}
 
-    def __init__(
-        self,
-        scenario: Any = DEFAULT_SCENARIO,
-        n_waypoints: int | None = None,
-        randomize: bool = False,
-        difficulty: str = "easy",
-        terrain_grid: int = 5,
-        terrain_spacing: float = 0.06,
-        n_threats: int = 3,
-        render_mode: str | None = None,
-    ):
-        n_waypoints = C.check_n_waypoints(n_waypoints)
-        self.randomize = C.check_flag("randomize", randomize)
-        self.difficulty = C.check_difficulty(difficulty)
-        check_layout(terrain_grid, terrain_spacing, n_threats)
-        self._layout = (int(terrain_grid), float(terrain_spacing), int(n_threats))
-        self._renderer = EnvRenderer(render_mode)
+    def __init__(self, config: EnvConfig | dict | None = None, **kwargs: Any):
+        self.config = cfg = make_config(config, kwargs, type(self).__name__)
+        self.randomize = cfg.randomize
+        self.difficulty = cfg.difficulty
+        self._renderer = EnvRenderer(cfg.render_mode)
         self.render_mode = self._renderer.mode
-        sc = C.resolve_scenario(scenario, n_waypoints=n_waypoints, n_uav=1, what="scenario")
+        sc = C.resolve_scenario(cfg.scenario_or_default("single"), n_waypoints=cfg.n_waypoints, n_uav=1,
+                                what="scenario")
         self.n_waypoints = int(sc.n_waypoints)
-        low, high = observation_bounds(terrain_grid, n_threats)
+        low, high = observation_bounds(cfg.terrain_grid, cfg.n_threats)
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self._set_scenario(sc)
 
@@ -52,13 +43,13 @@ class SingleUAVBase(gym.Env):
 
     def _set_scenario(self, sc) -> None:
         self._scenario = sc
-        self.cost, self.problem, self._obs_builder = C.scenario_models(sc, self._layout, 1)
+        self.cost, self.problem, self._obs_builder = C.scenario_models(sc, self.config.layout, 1)
         self._goal = np.asarray(sc.goals, dtype=np.float64)[:1]  # (1, 3)
         self._start = np.asarray(sc.starts, dtype=np.float64)[:1]
 
     def _scenario_for_reset(self, options):
         """The new scenario a reset asks for, or None to keep the current one."""
-        option = options.get("scenario") if options else None
+        option = C.check_reset_options(options, RESET_OPTIONS).get("scenario")
         return C.scenario_for_reset(option, self.randomize, lambda: self.np_random, self.difficulty,
                                     self.n_waypoints, 1)
 
@@ -124,8 +115,8 @@ class UAVPathEnv(SingleUAVBase):
 
     The UAV at the scenario's start, no waypoint placed. The scenario is fixed (``scenario``) unless
     ``randomize=True`` (a new procedural scenario of ``difficulty`` drawn from ``self.np_random`` at
-    each ``reset``) or ``reset(options={"scenario": ...})`` swaps it (other option keys are
-    ignored).
+    each ``reset``) or ``reset(options={"scenario": ...})`` swaps it; any other option key raises
+    ``ValueError`` naming it and the allowed keys.
 
     ## Episode End
 
@@ -134,20 +125,26 @@ class UAVPathEnv(SingleUAVBase):
 
     ## Info
 
-    Every step: ``cost`` (``Phi(k)``, the total cost of the completed path), ``cost_terms``
-    (``{"path", "height", "curve", "threat", "collision"}`` -> float, before weights),
-    ``feasible``, ``reason`` ("" when feasible), ``is_success`` (True only on the last step of a
-    feasible path), ``step`` (waypoints placed). On the last step also ``waypoints``, the flown
-    waypoints ``(K, 3)`` in world units: ``PathCost(env.unwrapped.scenario)(waypoints[None])``
-    re-scores the path. ``reset`` returns an empty info.
+    Flat and numeric by default (:mod:`uavplan_env.envs.info`), every step: ``cost`` (``Phi(k)``,
+    the total cost of the completed path), ``cost_<term>`` for each term of
+    ``uavplan_env.TERMS`` (before weights), ``feasible``, ``reason_code`` (bit mask of the violated
+    ``uavplan_env.CATEGORIES``, 0 when feasible), ``is_success`` (True only on the last step of a
+    feasible path), ``step`` (waypoints placed) and ``waypoints`` ``(K, 3)`` in world units, the
+    completed path ``cost`` scores (on the last step the flown path:
+    ``PathCost(env.unwrapped.scenario)(waypoints[None, None])`` re-scores it). ``info="rich"``
+    adds ``cost_terms`` (term -> float) and ``reason`` ("" when feasible). ``reset`` returns an
+    empty info.
 
     ## Arguments
 
     ```python
     gym.make("uavplan/UAVPath-v0", scenario="paper-single", n_waypoints=None, randomize=False,
              difficulty="easy", move_scale=1.5, terrain_grid=5, terrain_spacing=0.06,
-             n_threats=3, render_mode=None)
+             n_threats=3, render_mode=None, info="flat")
     ```
+
+    The fields of :class:`uavplan_env.envs.config.EnvConfig` (also accepted whole as
+    ``config=EnvConfig(...)``), where their defaults and ranges are defined:
 
     * ``scenario``: a built-in name, a TOML path or a ``Scenario`` with one UAV.
     * ``n_waypoints``: waypoints per path (default: the scenario's); every scenario used later is
@@ -159,24 +156,22 @@ class UAVPathEnv(SingleUAVBase):
       observation layout.
     * ``render_mode``: ``"rgb_array"`` (uint8 H x W x 3 frame of the completed path) or ``"human"``
       (a matplotlib window when a display exists; nothing, silently, when headless).
+    * ``info``: ``"flat"`` (numeric keys only) or ``"rich"`` (also ``cost_terms`` and ``reason``).
 
     ## Version History
 
     * v0: initial version.
     """
 
-    def __init__(self, scenario: Any = DEFAULT_SCENARIO, n_waypoints: int | None = None, randomize: bool = False,
-                 difficulty: str = "easy", move_scale: float = 1.5, terrain_grid: int = 5,
-                 terrain_spacing: float = 0.06, n_threats: int = 3, render_mode: str | None = None):
-        self.move_scale = C.check_move_scale(move_scale)
-        super().__init__(scenario, n_waypoints, randomize, difficulty, terrain_grid, terrain_spacing,
-                         n_threats, render_mode)
+    def __init__(self, config: EnvConfig | dict | None = None, **kwargs: Any):
+        super().__init__(config, **kwargs)
+        self.move_scale = self.config.move_scale
         self.action_space = spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
         self._done = True
 
     def _set_scenario(self, sc) -> None:
         super()._set_scenario(sc)
-        self._planner = SequentialPlanner(self.cost, self.problem, sc, 1, self.move_scale)
+        self._planner = SequentialPlanner(self.cost, self.problem, sc, 1, self.config.move_scale)
 
     def _observation(self) -> np.ndarray:
         p = self._planner
@@ -201,12 +196,11 @@ class UAVPathEnv(SingleUAVBase):
         res, reward = self._planner.place(a[None, None, :])
         k = int(self._planner.step_index[0])
         terminated = k == self.n_waypoints
-        info = C.cost_info(res, 0)
+        info = cost_info(res, 0, rich=self.config.rich_info)
         info["is_success"] = bool(terminated and info["feasible"])
         info["step"] = k
-        if terminated:
-            info["waypoints"] = self._planner.waypoints[0, 0].copy()
-            self._done = True
+        info["waypoints"] = self._planner.waypoints[0, 0].copy()
+        self._done = terminated
         if self.render_mode == "human":
             self.render()
         return self._observation(), float(reward[0, 0]), terminated, False, info

@@ -31,11 +31,15 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from uavplan_env.cost import TERMS
 from uavplan_env.envs import _common as C
+from uavplan_env.envs.config import EnvConfig, EnvConfigError, make_config
 from uavplan_env.envs.core import OneShotDecoder, SequentialPlanner
-from uavplan_env.envs.observation import check_layout, observation_bounds
-from uavplan_env.envs.rendering import RENDER_FPS, check_render_mode, frame
-from uavplan_env.envs.single_uav import DEFAULT_SCENARIO
+from uavplan_env.envs.info import TERM_KEYS, reason_codes
+from uavplan_env.envs.observation import observation_bounds
+from uavplan_env.envs.rendering import RENDER_FPS, frame
+
+RESET_OPTIONS = ("scenario", "reset_mask")
 
 
 class _Group:
@@ -44,7 +48,7 @@ class _Group:
     def __init__(self, env, sc, rows: np.ndarray):
         self.scenario = sc
         self.rows = rows
-        self.cost, self.problem, self.builder = C.scenario_models(sc, env._layout, 1)
+        self.cost, self.problem, self.builder = C.scenario_models(sc, env.config.layout, 1)
         self.start = np.asarray(sc.starts, dtype=np.float64)[:1]
         self.goal = np.asarray(sc.goals, dtype=np.float64)[:1]
         self.start_obs = self.builder.build(self.start, self.goal, np.zeros(1))[0]
@@ -60,20 +64,16 @@ class _Group:
 class _UAVVectorBase(VectorEnv):
     metadata = {"render_modes": ["rgb_array"], "render_fps": RENDER_FPS, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs, scenario, n_waypoints, randomize, difficulty, terrain_grid, terrain_spacing,
-                 n_threats, render_mode, autoreset_mode, max_episode_steps):
+    def __init__(self, num_envs, config, autoreset_mode, max_episode_steps, kwargs):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be an int >= 1, got {num_envs!r}")
         self.num_envs = int(num_envs)
-        n_waypoints = C.check_n_waypoints(n_waypoints)
-        self.randomize = C.check_flag("randomize", randomize)
-        self.difficulty = C.check_difficulty(difficulty)
-        check_layout(terrain_grid, terrain_spacing, n_threats)
-        self._layout = (int(terrain_grid), float(terrain_spacing), int(n_threats))
-        render_mode = check_render_mode(render_mode)
-        if render_mode == "human":
-            raise ValueError("the vector envs support render_mode None or 'rgb_array' (one frame per copy)")
-        self.render_mode = render_mode
+        self.config = cfg = make_config(config, kwargs, type(self).__name__)
+        self.randomize = cfg.randomize
+        self.difficulty = cfg.difficulty
+        if cfg.render_mode == "human":
+            raise EnvConfigError("the vector envs support render_mode None or 'rgb_array' (one frame per copy)")
+        self.render_mode = cfg.render_mode
         try:
             self.autoreset_mode = AutoresetMode(autoreset_mode)
         except ValueError as exc:
@@ -84,14 +84,15 @@ class _UAVVectorBase(VectorEnv):
         if self.autoreset_mode == AutoresetMode.DISABLED:
             raise ValueError("autoreset_mode 'Disabled' is not supported; use 'NextStep' or 'SameStep'")
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
-        sc = C.resolve_scenario(scenario, n_waypoints=n_waypoints, n_uav=1, what="scenario")
+        sc = C.resolve_scenario(cfg.scenario_or_default("single"), n_waypoints=cfg.n_waypoints, n_uav=1,
+                                what="scenario")
         self.n_waypoints = int(sc.n_waypoints)
         if max_episode_steps is not None and max_episode_steps < self._episode_length():
             raise ValueError(
                 f"max_episode_steps must be None or >= {self._episode_length()} (episodes end by themselves), "
                 f"got {max_episode_steps!r}"
             )
-        low, high = observation_bounds(terrain_grid, n_threats)
+        low, high = observation_bounds(cfg.terrain_grid, cfg.n_threats)
         self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.single_action_space = spaces.Box(-1.0, 1.0, self._action_shape(), dtype=np.float32)
@@ -116,7 +117,7 @@ class _UAVVectorBase(VectorEnv):
         raise NotImplementedError
 
     def _step_group(self, g: _Group, rows: np.ndarray, local, actions: np.ndarray):
-        """Step ``rows`` of group ``g``; returns (obs, reward, done, res, step, waypoints_rows)."""
+        """Step ``rows`` of group ``g``; returns (obs, reward, done, res, step, waypoints (rows, K, 3))."""
         raise NotImplementedError
 
     # scenarios ----------------------------------------------------------------------------------
@@ -163,7 +164,7 @@ class _UAVVectorBase(VectorEnv):
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise ValueError(f"seed: a list of seeds must have num_envs={self.num_envs} entries, got {len(seeds)}")
-        options = dict(options or {})
+        options = C.check_reset_options(options, RESET_OPTIONS)
         mask = options.pop("reset_mask", None)
         if mask is None:
             rows = np.arange(self.num_envs)
@@ -196,7 +197,7 @@ class _UAVVectorBase(VectorEnv):
             rows = np.flatnonzero(self._autoreset)
             self._reset_rows(rows)
             self._active[rows] = True
-        batch = _InfoBatch(n)
+        batch = _InfoBatch(n, self.config.rich_info)
         for g in self._groups:
             rows = g.rows[stepping[g.rows]]
             if rows.size == 0:
@@ -237,9 +238,10 @@ class _UAVVectorBase(VectorEnv):
 class _InfoBatch:
     """Per-copy step infos, laid out as ``SyncVectorEnv`` does (``key`` array + ``_key`` mask)."""
 
-    def __init__(self, n: int):
+    def __init__(self, n: int, rich: bool):
         self.n = n
-        self.parts = []  # (rows, res, step, done, waypoints of the done rows)
+        self.rich = rich
+        self.parts = []  # (rows, res, step, done, waypoints (rows, K, 3))
 
     def add(self, rows, res, step, done, wp) -> None:
         self.parts.append((rows, res, step, done, wp))
@@ -252,19 +254,21 @@ class _InfoBatch:
                 continue
             r = rows[sel]
             _put(target, "cost", n, r, np.asarray(res.total, dtype=np.float64)[sel], np.float64)
-            terms = target.setdefault("cost_terms", {})
-            for k in C.TERM_KEYS:
-                _put(terms, k, n, r, np.asarray(res.terms[k], dtype=np.float64)[sel], np.float64)
-            _mark(target, "cost_terms", n, r)
+            for t in TERMS:
+                _put(target, TERM_KEYS[t], n, r, np.asarray(res.terms[t], dtype=np.float64)[sel], np.float64)
             feasible = np.asarray(res.feasible, dtype=np.bool_)
             _put(target, "feasible", n, r, feasible[sel], np.bool_)
-            _put(target, "reason", n, r, np.asarray(res.reason)[sel].astype(object), object)  # Python str
+            reasons = np.asarray(res.reason)[sel]
+            _put(target, "reason_code", n, r, reason_codes(reasons), np.int64)
             _put(target, "is_success", n, r, (feasible & done)[sel], np.bool_)
             _put(target, "step", n, r, step[sel], np.int64)
-            ended = sel & done
-            if ended.any():
-                _put(target, "waypoints", n, rows[ended], wp[ended[done]], np.float64, wp.shape[1:])
-
+            _put(target, "waypoints", n, r, wp[sel], np.float64, wp.shape[1:])
+            if self.rich:
+                terms = target.setdefault("cost_terms", {})
+                for t in TERMS:
+                    _put(terms, t, n, r, np.asarray(res.terms[t], dtype=np.float64)[sel], np.float64)
+                _mark(target, "cost_terms", n, r)
+                _put(target, "reason", n, r, reasons.astype(object), object)  # Python str
 
 def _put(target: dict, key: str, n: int, rows, values, dtype, shape=()) -> None:
     if key not in target:
@@ -285,12 +289,10 @@ class UAVPathOneShotVectorEnv(_UAVVectorBase):
     single env for their meaning and the module docstring for the extra arguments.
     """
 
-    def __init__(self, num_envs: int = 1, scenario: Any = DEFAULT_SCENARIO, n_waypoints: int | None = None,
-                 randomize: bool = False, difficulty: str = "easy", terrain_grid: int = 5,
-                 terrain_spacing: float = 0.06, n_threats: int = 3, render_mode: str | None = None,
-                 autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP, max_episode_steps: int | None = None):
-        super().__init__(num_envs, scenario, n_waypoints, randomize, difficulty, terrain_grid, terrain_spacing,
-                         n_threats, render_mode, autoreset_mode, max_episode_steps)
+    def __init__(self, num_envs: int = 1, config: EnvConfig | dict | None = None,
+                 autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP, max_episode_steps: int | None = None,
+                 **kwargs: Any):
+        super().__init__(num_envs, config, autoreset_mode, max_episode_steps, kwargs)
 
     def _episode_length(self) -> int:
         return 1
@@ -329,14 +331,10 @@ class UAVPathVectorEnv(_UAVVectorBase):
     single env for their meaning and the module docstring for the extra arguments.
     """
 
-    def __init__(self, num_envs: int = 1, scenario: Any = DEFAULT_SCENARIO, n_waypoints: int | None = None,
-                 randomize: bool = False, difficulty: str = "easy", move_scale: float = 1.5,
-                 terrain_grid: int = 5, terrain_spacing: float = 0.06, n_threats: int = 3,
-                 render_mode: str | None = None, autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
-                 max_episode_steps: int | None = None):
-        self.move_scale = C.check_move_scale(move_scale)
-        super().__init__(num_envs, scenario, n_waypoints, randomize, difficulty, terrain_grid, terrain_spacing,
-                         n_threats, render_mode, autoreset_mode, max_episode_steps)
+    def __init__(self, num_envs: int = 1, config: EnvConfig | dict | None = None,
+                 autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP, max_episode_steps: int | None = None,
+                 **kwargs: Any):
+        super().__init__(num_envs, config, autoreset_mode, max_episode_steps, kwargs)
 
     def _episode_length(self) -> int:
         return self.n_waypoints
@@ -345,7 +343,7 @@ class UAVPathVectorEnv(_UAVVectorBase):
         return (3,)
 
     def _init_group(self, g: _Group) -> None:
-        g.planner = SequentialPlanner(g.cost, g.problem, g.scenario, g.rows.size, self.move_scale)
+        g.planner = SequentialPlanner(g.cost, g.problem, g.scenario, g.rows.size, self.config.move_scale)
 
     def _reset_group_rows(self, g: _Group, local) -> None:
         g.planner.reset(local)
@@ -356,8 +354,7 @@ class UAVPathVectorEnv(_UAVVectorBase):
         k = p.step_index[local]
         done = k == self.n_waypoints
         obs = g.builder.build(p.position[local, 0], np.broadcast_to(g.goal, (rows.size, 3)), k / self.n_waypoints)
-        wp = p.waypoints[local, 0][done]
-        return obs, reward[:, 0], done, res, k.copy(), wp
+        return obs, reward[:, 0], done, res, k.copy(), p.waypoints[local, 0].copy()
 
     def _render_waypoints(self):
         out = [None] * self.num_envs

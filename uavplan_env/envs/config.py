@@ -1,0 +1,153 @@
+"""The one configuration of every uavplan env, with its defaults written once (HighwayEnv style).
+
+Every env (``UAVPath-v0``, ``UAVPathOneShot-v0``, their native vector envs and the PettingZoo
+fleet env) takes the same keyword arguments, validated here into a frozen :class:`EnvConfig`::
+
+    gym.make("uavplan/UAVPath-v0", n_waypoints=8, info="rich")
+    gym.make("uavplan/UAVPath-v0", config=EnvConfig(n_waypoints=8))     # the same
+    multi_uav_v0.parallel_env(**EnvConfig().as_kwargs())                  # every default spelled out
+
+===================  =================  ==========================================================
+field                default            meaning
+===================  =================  ==========================================================
+``scenario``         ``None``           built-in name, TOML path or ``Scenario``; None: the env's
+                                        default (:data:`DEFAULT_SCENARIOS`: ``paper-single`` for
+                                        the single-UAV envs, ``paper-three`` for the fleet)
+``n_waypoints``      ``None``           waypoints per path, int >= 1 (None: the scenario's); every
+                                        later scenario is copied with it, so spaces never change
+``randomize``        ``False``          draw a procedural scenario at each ``reset``
+``difficulty``       ``"easy"``         of those scenarios: ``"easy"``, ``"medium"``, ``"hard"``
+``move_scale``       ``1.5``            sequential envs: largest move per axis in nominal steps
+                                        (> 0); the one-shot envs accept and ignore it, so one set
+                                        of kwargs serves both members of a family
+``terrain_grid``     ``5``              odd int >= 1: local terrain sampled on a G x G grid
+``terrain_spacing``  ``0.06``           grid spacing as a fraction of the map's x span, > 0
+``n_threats``        ``3``              int >= 0: nearest threats in the observation
+``render_mode``      ``None``           ``None``, ``"rgb_array"`` or ``"human"``
+``info``             ``"flat"``         ``"flat"``: numeric info only (stackable by every vector
+                                        library); ``"rich"``: also ``cost_terms`` (a dict) and
+                                        ``reason`` (a string), see :mod:`uavplan_env.envs.info`
+===================  =================  ==========================================================
+
+A bad value raises :class:`EnvConfigError` (a ``ValueError``) naming the field and what is
+allowed; an unknown keyword raises it too, listing the known ones.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from uavplan_env.envs.observation import check_layout
+from uavplan_env.envs.rendering import check_render_mode
+
+__all__ = ["DEFAULT_SCENARIOS", "DIFFICULTIES", "INFO_MODES", "EnvConfig", "EnvConfigError", "make_config"]
+
+#: The scenario an env plays when ``scenario`` is None, by env kind.
+DEFAULT_SCENARIOS = {"single": "paper-single", "fleet": "paper-three"}
+DIFFICULTIES = ("easy", "medium", "hard")
+INFO_MODES = ("flat", "rich")
+
+
+class EnvConfigError(ValueError):
+    """A bad env argument: the message names the argument and what is allowed."""
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Validated env arguments (see the module docstring for each field's meaning and range)."""
+
+    scenario: Any = None
+    n_waypoints: int | None = None
+    randomize: bool = False
+    difficulty: str = "easy"
+    move_scale: float = 1.5
+    terrain_grid: int = 5
+    terrain_spacing: float = 0.06
+    n_threats: int = 3
+    render_mode: str | None = None
+    info: str = "flat"
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__  # frozen: normalise the values once, here
+        set_(self, "n_waypoints", _n_waypoints(self.n_waypoints))
+        set_(self, "randomize", _flag("randomize", self.randomize))
+        if self.difficulty not in DIFFICULTIES:
+            raise EnvConfigError(f"difficulty must be one of {DIFFICULTIES}, got {self.difficulty!r}")
+        set_(self, "move_scale", _move_scale(self.move_scale))
+        try:
+            check_layout(self.terrain_grid, self.terrain_spacing, self.n_threats)
+            check_render_mode(self.render_mode)
+        except ValueError as exc:
+            raise EnvConfigError(str(exc)) from None
+        set_(self, "terrain_grid", int(self.terrain_grid))
+        set_(self, "terrain_spacing", float(self.terrain_spacing))
+        set_(self, "n_threats", int(self.n_threats))
+        if self.info not in INFO_MODES:
+            raise EnvConfigError(f"info must be one of {INFO_MODES}, got {self.info!r}")
+
+    @property
+    def layout(self) -> tuple[int, float, int]:
+        """``(terrain_grid, terrain_spacing, n_threats)``: the observation layout."""
+        return self.terrain_grid, self.terrain_spacing, self.n_threats
+
+    @property
+    def rich_info(self) -> bool:
+        return self.info == "rich"
+
+    def scenario_or_default(self, kind: str) -> Any:
+        """``scenario``, or the default scenario of env ``kind`` ("single" or "fleet")."""
+        return DEFAULT_SCENARIOS[kind] if self.scenario is None else self.scenario
+
+    def as_kwargs(self) -> dict[str, Any]:
+        """Every field as a keyword argument (``gym.make(id, **cfg.as_kwargs())``)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+
+FIELDS = tuple(f.name for f in dataclasses.fields(EnvConfig))
+
+
+def make_config(config: EnvConfig | Mapping[str, Any] | None, kwargs: Mapping[str, Any], what: str) -> EnvConfig:
+    """The :class:`EnvConfig` of an env constructor: ``config`` (or the defaults) updated by ``kwargs``.
+
+    ``what`` names the env in the error for an unknown keyword.
+    """
+    if config is None:
+        base: dict[str, Any] = {}
+    elif isinstance(config, EnvConfig):
+        base = config.as_kwargs()
+    elif isinstance(config, Mapping):
+        base = dict(config)
+    else:
+        raise EnvConfigError(f"config must be an EnvConfig, a mapping or None, got {type(config).__name__}")
+    merged = {**base, **kwargs}
+    unknown = sorted(k for k in merged if k not in FIELDS)
+    if unknown:
+        raise EnvConfigError(f"{what}: unknown argument(s) {', '.join(map(repr, unknown))}; "
+                             f"allowed: {', '.join(FIELDS)}")
+    return EnvConfig(**merged)
+
+
+def _n_waypoints(n: Any) -> int | None:
+    if n is None:
+        return None
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise EnvConfigError(f"n_waypoints must be an int >= 1 or None, got {n!r}")
+    return int(n)
+
+
+def _flag(name: str, value: Any) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise EnvConfigError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
+
+
+def _move_scale(value: Any) -> float:
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    if not ok or not np.isfinite(value) or value <= 0:
+        raise EnvConfigError(f"move_scale must be a finite number > 0, got {value!r}")
+    return float(value)
