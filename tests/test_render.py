@@ -47,3 +47,123 @@ def test_terrain_mesh_cached():
     X, Y, Z = render.terrain_mesh(sc, 40)
     assert render.terrain_mesh(sc, 40)[2] is Z
     np.testing.assert_allclose(Z, ue.Terrain.from_scenario(sc)(X, Y))
+
+
+# ---------------------------------------------------------------------- the fleet in time (GIF)
+
+
+def test_fleet_positions_constant_speed_and_synchronous_by_hand():
+    sc = ue.load_scenario("paper-three")
+    # UAV 0 flies 30 units along x, UAV 1 10 units along y, UAV 2 stands still for 0 units... (a 2-point line)
+    S = np.zeros((3, 4, 3))
+    S[0, :, 0] = [0, 10, 20, 30]
+    S[1, :, 1] = [0, 5, 5, 10]                  # a repeated sample: zero-length segment
+    S[2] += [50, 50, 20]
+    S[2, :, 2] = [20, 24, 28, 32]
+    P = render.fleet_positions(sc, S, [0.0, 5.0, 15.0, 40.0])      # speed 1, constant speed: hover at the goal
+    np.testing.assert_allclose(P[:, 0, 0], [0, 5, 15, 30])
+    np.testing.assert_allclose(P[:, 1, 1], [0, 5, 10, 10])
+    np.testing.assert_allclose(P[:, 2, 2], [20, 25, 32, 32])
+    fast = render.fleet_positions(sc.replace(speed=2.0), S, [5.0])
+    np.testing.assert_allclose(fast[0, :, :], [[10, 0, 0], [0, 10, 0], [50, 50, 30]])
+    sync = render.fleet_positions(sc.replace(timing="synchronous"), S, [15.0, 30.0])   # T = 30: all arrive at T
+    np.testing.assert_allclose(sync[:, 0, 0], [15, 30])
+    np.testing.assert_allclose(sync[:, 1, 1], [5, 10])
+    np.testing.assert_allclose(sync[:, 2, 2], [26, 32])
+
+
+def _gif_frames(path):
+    from PIL import Image, ImageSequence
+
+    with Image.open(path) as im:
+        frames = [np.asarray(f.convert("RGB")) for f in ImageSequence.Iterator(im)]
+        durations = []
+        for k in range(im.n_frames):
+            im.seek(k)
+            durations.append(im.info["duration"])
+    return frames, durations
+
+
+def test_animate_fleet_frames_move_and_length_matches_flight_time(tmp_path):
+    import math
+
+    sc = ue.load_scenario("paper-three")
+    W = ue.PlanningProblem(sc).straight_line()
+    anim = render.animate_fleet(sc, W, tmp_path / "fleet.gif", fps=5, time_scale=40.0, size=(320, 280))
+    # the flight time from the cost model's own sampled paths
+    S = ue.PathCost(sc)(W[None], return_samples=True).samples[0]
+    T = np.linalg.norm(np.diff(S, axis=1), axis=-1).sum(axis=1).max() / sc.speed
+    assert anim.flight_time == pytest.approx(T)
+    assert anim.frames == math.ceil(T * 5 / 40.0) + 1                      # documented frame count
+    frames, durations = _gif_frames(anim.path)
+    assert len(frames) == anim.frames and frames[0].shape == (280, 320, 3)
+    assert durations == [200] * anim.frames                                 # 1/fps each: the GIF plays at 5 fps
+    assert sum(durations) / 1000 == pytest.approx(T / 40.0, abs=2 / 5)      # ~ T / time_scale seconds
+    changed = [(a != b).any(axis=-1).sum() for a, b in zip(frames, frames[1:])]
+    assert min(changed) > 20                                                # every frame moves the fleet
+
+
+def test_animate_fleet_default_length_and_bad_arguments(tmp_path):
+    sc = ue.load_scenario("paper-single")
+    W = ue.PlanningProblem(sc).straight_line()
+    anim = render.animate_fleet(sc, W, tmp_path / "one.gif", fps=4, seconds=2.0, size=(200, 180))
+    assert anim.frames == 2 * 4 + 1 and anim.time_scale == pytest.approx(anim.flight_time / 2.0)
+    with pytest.raises(ValueError, match="fps.*allowed: one of"):
+        render.animate_fleet(sc, W, tmp_path / "x.gif", fps=3)
+    with pytest.raises(ValueError, match="time_scale"):
+        render.animate_fleet(sc, W, tmp_path / "x.gif", time_scale=0.0)
+    with pytest.raises(ValueError, match="time_scale.*at most 2000 frames"):
+        render.animate_fleet(sc, W, tmp_path / "x.gif", fps=50, time_scale=0.01)
+    with pytest.raises(ValueError, match="waypoints"):
+        render.animate_fleet(sc, W[:, :3], tmp_path / "x.gif")
+    assert not (tmp_path / "x.gif").exists()
+
+
+def test_animate_fleet_shows_a_separation_conflict(tmp_path):
+    # two UAVs flying head-on along the same line meet in the middle: the conflict fill (red) appears
+    sc = ue.Scenario(starts=[[10, 50, 40], [90, 50, 40]], goals=[[90, 52, 40], [10, 52, 40]], n_waypoints=3,
+                     safe_separation=8.0)
+    W = np.stack([np.linspace(s, g, 5)[1:-1] for s, g in zip(sc.starts, sc.goals)])
+    anim = render.animate_fleet(sc, W, tmp_path / "c.gif", fps=10, seconds=2.0, size=(320, 280))
+    frames, _ = _gif_frames(anim.path)
+    red = [(f == (255, 0, 0)).all(axis=-1).sum() for f in frames]        # render.CONFLICT_COLOUR, exactly
+    mid = anim.frames // 2
+    assert red[mid] > red[0] + 50          # the meeting frame has the filled red circles; the first does not
+
+
+# ---------------------------------------------------------------------- interactive HTML (plotly)
+
+
+def test_save_html_is_self_contained_with_the_scene(tmp_path):
+    import json
+    import re
+    import shutil
+    import subprocess
+
+    pytest.importorskip("plotly")
+    from uavplan_env.render_html import save_html
+
+    sc = ue.load_scenario("paper-three")
+    W = ue.PlanningProblem(sc).straight_line()
+    path = save_html(sc, tmp_path / "plan.html", [W, W + [0, 0, 5]], labels=["straight", "higher"])
+    text = path.read_text()
+    assert text.lstrip().lower().startswith(("<!doctype html>", "<html")) and 'class="plotly-graph-div"' in text
+    assert not re.search(r"<script[^>]*\bsrc=", text)                 # plotly.js is embedded, nothing fetched
+    call = re.search(r'Plotly\.newPlot\(\s*"[^"]+",\s*(\[.*?\]),\s*\{', text, re.S)
+    traces = json.loads(call.group(1))
+    kinds = [t["type"] for t in traces]
+    # terrain + 3 radar domes + 3 no-fly cylinders; starts, goals, 2 fleets x 3 UAVs of lines
+    assert kinds.count("surface") == 1 + len(sc.radars) + len(sc.nofly)
+    lines = [t for t in traces if t["type"] == "scatter3d" and t.get("mode") == "lines"]
+    assert len(lines) == 2 * sc.n_uav and lines[0]["name"] == "straight: UAV 1"
+    browser = next((b for b in ("/usr/bin/chromium", shutil.which("chromium") or "", shutil.which("chromium-browser") or "")
+                    if b and shutil.os.path.exists(b)), None)
+    if browser is None:
+        return                                                        # no browser here: the structure is the test
+    dom = subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                          "--disable-dev-shm-usage", "--virtual-time-budget=5000", "--dump-dom", path.as_uri()],
+                         capture_output=True, text=True, timeout=180).stdout
+    # plotly ran in the browser: it built its SVG layers, the WebGL scene and one legend entry per trace shown
+    assert 'class="main-svg"' in dom and "gl-container" in dom
+    legend = re.findall(r'data-unformatted="([^"]+)"', dom)
+    assert "straight: UAV 1" in legend and "higher: UAV 3" in legend and "goal" in legend

@@ -7,6 +7,11 @@
   (terrain, threats, markers) drawn once; each frame only replaces the path artists, so an env
   can call it every step. :func:`render_rgb` reuses a small cache of renderers.
 
+* :func:`animate_fleet` writes an animated GIF of the fleet flying its paths on the shared clock
+  (:func:`fleet_positions`), with the separation circles and the time.
+* :func:`uavplan_env.render_html.save_html` (plotly, the ``viz`` extra) writes an interactive
+  3-D HTML page.
+
 ``paths``: waypoints ``(n_uav, n_waypoints, 3)`` (smoothed by the scenario's B-spline before
 drawing), sampled polylines ``(n_uav, n_points, 3)`` (drawn as given; pass ``smooth=False``), or a
 list of such arrays (several fleets, e.g. a straight reference and a plan). ``positions``:
@@ -15,9 +20,11 @@ optional (n_uav, 3) current UAV positions (drawn as dots).
 
 from __future__ import annotations
 
+import math
 from collections import OrderedDict
 from functools import lru_cache
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -27,7 +34,8 @@ from uavplan_env import spline
 from uavplan_env.scenario import Scenario, load_scenario
 from uavplan_env.terrain import Terrain
 
-__all__ = ["Renderer", "render_rgb", "render_top", "save_png", "terrain_mesh"]
+__all__ = ["GIF_FPS", "Animation", "Renderer", "animate_fleet", "fleet_positions", "render_rgb", "render_top",
+           "save_png", "terrain_mesh"]
 
 UAV_COLOURS = ("#d62728", "#1f77b4", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22")
 _CACHE: OrderedDict = OrderedDict()
@@ -224,3 +232,164 @@ def save_png(sc, path, paths=None, *, view: str = "3d", size=(800, 600), dpi: in
              title: str | None = None, labels=None, smooth: bool | None = None) -> Path:
     """Write the picture of ``sc`` with ``paths`` to ``path`` (PNG); returns the path."""
     return _renderer(sc, view, size, dpi).save(path, paths, positions, title, labels, smooth)
+
+
+# ---------------------------------------------------------------------- the fleet in time
+#: Frame rates a GIF plays exactly: its frame delay is a whole number of 1/100 s, and browsers
+#: slow delays under 2/100 s down to 1/10 s.
+GIF_FPS = (1, 2, 4, 5, 10, 20, 25, 50)
+_MAX_FRAMES = 2000
+#: Fill of a separation circle whose UAV is closer than safe_separation (3-D) to another one.
+CONFLICT_COLOUR = "#ff0000"
+
+
+class Animation(NamedTuple):
+    """What :func:`animate_fleet` wrote: ``frames`` frames at ``fps`` showing flight times
+    ``0, dt, 2 dt, ..., flight_time`` with ``dt = time_scale / fps``."""
+
+    path: Path
+    frames: int
+    fps: int
+    flight_time: float
+    time_scale: float
+
+
+def _cumulative_length(samples: np.ndarray) -> np.ndarray:
+    """(n_uav, n_points) arc length from the start at each sample of the polylines (n_uav, n_points, 3)."""
+    seg = np.linalg.norm(np.diff(samples, axis=1), axis=-1)
+    return np.concatenate([np.zeros((samples.shape[0], 1)), np.cumsum(seg, axis=1)], axis=1)
+
+
+def _arc_length_at(sc: Scenario, L: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """(n_uav, n_times) arc length flown by each UAV (path lengths ``L``) at clock times ``t``."""
+    if sc.timing == "synchronous":
+        T = L.max() / sc.speed
+        return L[:, None] * (np.clip(t[None] / T, 0.0, 1.0) if T > 0 else np.ones((1, len(t))))
+    return np.minimum(sc.speed * t[None], L[:, None])
+
+
+def fleet_positions(sc: Scenario, samples: np.ndarray, times) -> np.ndarray:
+    """(n_times, n_uav, 3) positions of the fleet at clock ``times`` (the cost model's timing).
+
+    ``samples``: the sampled paths (n_uav, n_points, 3), e.g. ``PathCost(sc)(W[None],
+    return_samples=True).samples[0]``. Every UAV flies its polyline at arc length ``s``:
+    ``"constant-speed"``: ``s = min(speed * t, L_u)`` (an arrived UAV hovers at its goal);
+    ``"synchronous"``: ``s = L_u * min(t / T, 1)`` with ``T = max_u L_u / speed`` (all arrive at T).
+    """
+    S = np.asarray(samples, dtype=np.float64)
+    t = np.atleast_1d(np.asarray(times, dtype=np.float64))
+    cum = _cumulative_length(S)
+    s = _arc_length_at(sc, cum[:, -1], t)
+    out = np.empty((len(t), S.shape[0], 3))
+    for u in range(S.shape[0]):          # a few UAVs; each axis interpolated over all times at once
+        for k in range(3):
+            out[:, u, k] = np.interp(s[u], cum[u], S[u, :, k])
+    return out
+
+
+def animate_fleet(scenario, waypoints, path, *, fps: int = 10, time_scale: float | None = None,
+                  seconds: float = 10.0, size=(640, 560), dpi: int = 100, title: str | None = None) -> Animation:
+    """Write an animated GIF of the fleet flying ``waypoints`` (n_uav, n_waypoints, 3) on the shared clock.
+
+    Top view. Each frame shows every UAV's path (thin), the part flown so far (thick), its
+    position, and a circle of radius ``safe_separation / 2`` around it: two circles overlap
+    exactly when the UAVs are closer than ``safe_separation`` horizontally, and a circle is filled
+    pure red (:data:`CONFLICT_COLOUR`) when its UAV is closer than ``safe_separation`` in 3-D to
+    another (a separation conflict, what J_m penalises). The title gives the clock ``t``
+    (flight-time units: map units / speed), each UAV's altitude and the closest pair. One UAV:
+    no circles.
+
+    Positions are those the cost model uses: the sampled paths of ``PathCost(sc)(W,
+    return_samples=True)`` flown as in :func:`fleet_positions`.
+
+    Timing: the flight lasts ``T = max_u L_u / speed`` (``L_u``: arc length of UAV u's sampled
+    path). The GIF plays ``time_scale`` flight-time units per second (default ``T / seconds``,
+    a ``seconds``-long GIF) at ``fps`` frames per second (one of :data:`GIF_FPS`, which GIF delays
+    play exactly): ``frames = ceil(T * fps / time_scale) + 1``, frame k at ``t = min(k *
+    time_scale / fps, T)`` (the last one at arrival), so the GIF lasts ``frames / fps`` seconds:
+    ``T / time_scale`` rounded up to a whole frame, plus the arrival frame.
+    """
+    from matplotlib.colors import to_rgb
+    from matplotlib.patches import Circle
+    from PIL import Image
+
+    from uavplan_env.cost import PathCost
+
+    sc = load_scenario(scenario)
+    if isinstance(fps, bool) or not isinstance(fps, (int, np.integer)) or int(fps) not in GIF_FPS:
+        raise ValueError(f"fps: got {fps!r}; allowed: one of {GIF_FPS} (a GIF delay is a whole number of 1/100 s)")
+    fps = int(fps)
+    W = np.asarray(waypoints, dtype=np.float64)
+    if W.shape != (sc.n_uav, sc.n_waypoints, 3):
+        raise ValueError(f"waypoints: expected shape ({sc.n_uav}, {sc.n_waypoints}, 3), got {W.shape}")
+    samples = PathCost(sc)(W[None], return_samples=True).samples[0]          # the paths the cost model flies
+    cum = _cumulative_length(samples)
+    T = float(cum[:, -1].max()) / sc.speed
+    if time_scale is None:
+        if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or not math.isfinite(seconds) \
+                or seconds <= 0:
+            raise ValueError(f"seconds: got {seconds!r}; allowed: a finite number > 0")
+        time_scale = T / seconds if T > 0 else 1.0
+    if isinstance(time_scale, bool) or not isinstance(time_scale, (int, float, np.floating)) \
+            or not math.isfinite(time_scale) or time_scale <= 0:
+        raise ValueError(f"time_scale: got {time_scale!r}; allowed: flight-time units per GIF second, finite > 0")
+    n_frames = math.ceil(T * fps / time_scale - 1e-9) + 1       # (1e-9: T / (T / seconds) is not exact)
+    if n_frames > _MAX_FRAMES:
+        raise ValueError(f"time_scale: {time_scale:g} at fps {fps} gives {n_frames} frames for a flight of {T:.4g}; "
+                         f"allowed: at most {_MAX_FRAMES} frames (time_scale >= {T * fps / (_MAX_FRAMES - 1):.4g})")
+    times = np.minimum(np.arange(n_frames) * (time_scale / fps), T)
+    flown = _arc_length_at(sc, cum[:, -1], times)                              # (n_uav, frames)
+    pos = fleet_positions(sc, samples, times)                                  # (frames, n_uav, 3)
+
+    # static background drawn once (terrain, threats, whole paths), then blitted under each frame
+    r = Renderer(sc, view="top", size=size, dpi=dpi)      # its own figure: the cached ones stay untouched
+    ax, half = r.ax, sc.safe_separation / 2.0
+    colours = [UAV_COLOURS[u % len(UAV_COLOURS)] for u in range(sc.n_uav)]
+    for u, line in enumerate(samples):
+        ax.plot(line[:, 0], line[:, 1], color=colours[u], linewidth=0.8, alpha=0.5, zorder=8)
+    r._title.set_text("")
+    r.canvas.draw()
+    background = r.canvas.copy_from_bbox(r.fig.bbox)
+    trails = [ax.plot([], [], color=colours[u], linewidth=2.2, zorder=9)[0] for u in range(sc.n_uav)]
+    dots = ax.scatter(pos[0, :, 0], pos[0, :, 1], color=colours, s=25, zorder=11, edgecolors="k")
+    circles = [Circle((0.0, 0.0), half, linewidth=1.2, zorder=10) for _ in range(sc.n_uav)] \
+        if sc.n_uav > 1 and half > 0 else []
+    for c in circles:
+        ax.add_patch(c)
+    head = title if title is not None else sc.name
+    images = []
+    for k in range(n_frames):
+        P = pos[k]
+        d = np.linalg.norm(P[:, None] - P[None], axis=-1)
+        d[np.diag_indices_from(d)] = np.inf
+        conflict = d.min(axis=1) < sc.safe_separation
+        close = ""
+        if sc.n_uav > 1:
+            i, j = np.unravel_index(np.argmin(d), d.shape)
+            close = f"; closest pair {min(i, j) + 1}-{max(i, j) + 1}: {d[i, j]:.1f} (safe {sc.safe_separation:g})"
+        alts = ", ".join(f"z{u + 1} {P[u, 2]:.0f}" for u in range(sc.n_uav))
+        r._title.set_text(f"{head}\nt = {times[k]:.1f} / {T:.1f}; {alts}{close}")
+        for u in range(sc.n_uav):
+            m = int(np.searchsorted(cum[u], flown[u, k], side="right"))
+            trail = np.vstack([samples[u, :m], P[u][None]])
+            trails[u].set_data(trail[:, 0], trail[:, 1])
+        for u, c in enumerate(circles):
+            c.center = (P[u, 0], P[u, 1])
+            c.set_facecolor(CONFLICT_COLOUR if conflict[u] else "none")
+            c.set_edgecolor("k" if conflict[u] else colours[u])
+        dots.set_offsets(P[:, :2])
+        r.canvas.restore_region(background)
+        for a in (*trails, *circles, dots, r._title):
+            r.fig.draw_artist(a)
+        images.append(Image.fromarray(np.asarray(r.canvas.buffer_rgba())[..., :3]))
+    # one palette for every frame (no flicker, fast): the first frame's 240 main colours plus the
+    # exact marker colours, so a conflict fill that first appears later keeps its colour
+    first = images[0].quantize(colors=240, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+    exact = [to_rgb(c) for c in (*UAV_COLOURS, CONFLICT_COLOUR, "#000000", "#ffffff")]
+    palette = Image.new("P", (1, 1))
+    palette.putpalette(first.getpalette()[:240 * 3] + [round(255 * v) for c in exact for v in c])
+    frames = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    frames[0].save(path, format="GIF", save_all=True, append_images=frames[1:], duration=1000 // fps, loop=0)
+    return Animation(path, n_frames, fps, T, float(time_scale))
