@@ -172,7 +172,7 @@ def test_fleet_reset_options_and_rich_info():
     env = multi_uav_v0.parallel_env(n_waypoints=K, info="rich")
     with pytest.raises(ValueError, match=r"unknown key 'bogus'; allowed keys: 'scenario'"):
         env.reset(options={"bogus": 1})
-    with pytest.raises(ValueError, match=r"unknown argument\(s\) 'nope'"):
+    with pytest.raises(ValueError, match=r"unexpected keyword argument 'nope'"):
         multi_uav_v0.parallel_env(nope=1)
     env.reset(seed=0)
     _, _, _, _, infos = env.step({a: np.ones(3, np.float32) for a in env.agents})

@@ -198,7 +198,7 @@ def test_bad_arguments_name_the_argument():
         gym.make("uavplan/UAVPath-v0", scenario="paper-three")
     with pytest.raises(ValueError, match="scenario"):
         gym.make("uavplan/UAVPath-v0", scenario="no-such-scenario")
-    with pytest.raises(EnvConfigError, match=r"unknown argument\(s\) 'bogus'; allowed: scenario, n_waypoints"):
+    with pytest.raises(TypeError, match=r"unexpected keyword argument 'bogus'; allowed: scenario, n_waypoints"):
         gym.make("uavplan/UAVPath-v0", bogus=1)
     with pytest.raises(ValueError, match="info must be one of"):
         gym.make("uavplan/UAVPathOneShot-v0", info="verbose")

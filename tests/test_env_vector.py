@@ -10,6 +10,7 @@ import pytest
 
 import uavplan_env as ue
 from uavplan_env.envs import UAVPathOneShotVectorEnv, UAVPathVectorEnv
+from uavplan_env.envs.config import EnvConfigError
 
 K = 4
 N = 3
@@ -122,7 +123,7 @@ def test_vector_errors():
         UAVPathVectorEnv(num_envs=0)
     with pytest.raises(ValueError, match=r"unknown key 'bogus'; allowed keys: 'scenario', 'reset_mask'"):
         env.reset(options={"bogus": 1})
-    with pytest.raises(ValueError, match=r"unknown argument\(s\) 'bogus'"):
+    with pytest.raises(EnvConfigError, match=r"unexpected keyword argument 'bogus'"):
         UAVPathVectorEnv(num_envs=2, bogus=1)
 
 

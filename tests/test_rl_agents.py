@@ -12,8 +12,10 @@ from hypothesis import strategies as st
 
 import uavplan_env as ue
 from baselines.rl.agents import Agent, MetaheuristicAgent, SB3Agent, make_agent, play
-from baselines.rl.arena import FLEET, SINGLE, Arena, family_of, sequential_actions
-from baselines.rl.evaluate import rescore
+from baselines.rl.arena import Arena
+from baselines.rl.rollout import sequential_actions
+from uavplan_env.registration import FLEET, SINGLE, family_of
+from baselines.rl.rollout import rescore
 from baselines.rl.ledger import BudgetExceeded, CountingVectorWrapper, Ledger
 
 TINY = {"policy_kwargs": {"net_arch": [8]}, "n_steps": 16, "batch_size": 16, "n_epochs": 1}

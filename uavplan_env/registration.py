@@ -1,42 +1,92 @@
-"""Registers the envs with Gymnasium and PettingZoo when ``uavplan_env`` is imported (idempotent).
+"""The env families, defined once, and their registration with Gymnasium and PettingZoo.
 
-Gymnasium (``gym.make`` / ``gym.make_vec``):
+A *family* is one planning task seen two ways: a one-shot member (one step = one whole path =
+one cost evaluation) and a sequential member (one step per waypoint).
 
-* ``uavplan/UAVPath-v0`` -- :class:`uavplan_env.envs.single_uav.UAVPathEnv`, native vector env
-  :class:`uavplan_env.envs.vector.UAVPathVectorEnv`;
-* ``uavplan/UAVPathOneShot-v0`` -- :class:`uavplan_env.envs.one_shot.UAVPathOneShotEnv`, native
-  vector env :class:`uavplan_env.envs.vector.UAVPathOneShotVectorEnv`.
+================  ==================================  ============================  ============
+family            one-shot                            sequential                    API
+================  ==================================  ============================  ============
+``single``        ``uavplan/UAVPathOneShot-v0``       ``uavplan/UAVPath-v0``        Gymnasium
+``fleet``         ``uavplan/MultiUAVPathOneShot-v0``  ``uavplan/MultiUAVPath-v0``   PettingZoo
+================  ==================================  ============================  ============
+
+Gymnasium (``gym.make`` / ``gym.make_vec``): the single-UAV ids, entry points
+:class:`uavplan_env.envs.single_uav.UAVPathEnv` and
+:class:`uavplan_env.envs.one_shot.UAVPathOneShotEnv`, native vector envs in
+:mod:`uavplan_env.envs.vector`. ``gym.make("uavplan_env:uavplan/UAVPath-v0")`` imports this
+package first (the form for remote workers, e.g. RLlib env runners, that did not import it).
 
 PettingZoo (``pettingzoo.make("parallel" | "aec", id)``, when the installed PettingZoo has a
-registry): ``uavplan/MultiUAVPath-v0`` and ``uavplan/MultiUAVPathOneShot-v0``.
+registry): the fleet ids, entry points in :mod:`uavplan_env.multi_uav_v0`. They are *not*
+Gymnasium ids: ``gym.make`` and rl-zoo3 cannot build them. :func:`make` builds any id.
 
 Entry points are strings, so importing ``uavplan_env`` imports no env module.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any
+
 import gymnasium
 
-GYM_ENVS = {
-    "uavplan/UAVPath-v0": (
-        "uavplan_env.envs.single_uav:UAVPathEnv",
-        "uavplan_env.envs.vector:UAVPathVectorEnv",
-    ),
-    "uavplan/UAVPathOneShot-v0": (
-        "uavplan_env.envs.one_shot:UAVPathOneShotEnv",
-        "uavplan_env.envs.vector:UAVPathOneShotVectorEnv",
-    ),
-}
+__all__ = ["FAMILIES", "FLEET", "SINGLE", "Family", "family_of", "make", "register_envs"]
 
-PETTINGZOO_ENVS = {
-    "uavplan/MultiUAVPath-v0": {},
-    "uavplan/MultiUAVPathOneShot-v0": {"one_shot": True},
+
+@dataclass(frozen=True)
+class Family:
+    """The two env ids of one planning task; ``fleet`` families are PettingZoo ``ParallelEnv`` ids."""
+
+    name: str
+    oneshot: str
+    sequential: str
+    fleet: bool = False
+
+    @property
+    def ids(self) -> tuple[str, str]:
+        return self.oneshot, self.sequential
+
+    def id(self, kind: str) -> str:
+        """The id of member ``kind``: ``"oneshot"`` or ``"sequential"``."""
+        if kind not in ("oneshot", "sequential"):
+            raise ValueError(f"kind must be 'oneshot' or 'sequential', got {kind!r}")
+        return self.oneshot if kind == "oneshot" else self.sequential
+
+
+SINGLE = Family("single", "uavplan/UAVPathOneShot-v0", "uavplan/UAVPath-v0")
+FLEET = Family("fleet", "uavplan/MultiUAVPathOneShot-v0", "uavplan/MultiUAVPath-v0", fleet=True)
+FAMILIES = (SINGLE, FLEET)
+
+_GYM_ENTRY_POINTS = {
+    SINGLE.sequential: ("uavplan_env.envs.single_uav:UAVPathEnv", "uavplan_env.envs.vector:UAVPathVectorEnv"),
+    SINGLE.oneshot: ("uavplan_env.envs.one_shot:UAVPathOneShotEnv", "uavplan_env.envs.vector:UAVPathOneShotVectorEnv"),
 }
+_PETTINGZOO_KWARGS = {FLEET.sequential: {}, FLEET.oneshot: {"one_shot": True}}
+
+
+def family_of(env_id: str) -> Family:
+    """The family an env id belongs to; ``ValueError`` listing the known ids otherwise."""
+    for fam in FAMILIES:
+        if env_id in fam.ids:
+            return fam
+    known = [i for f in FAMILIES for i in f.ids]
+    raise ValueError(f"env id {env_id!r} is not a uavplan planning env; known: {', '.join(known)}")
+
+
+def make(env_id: str, **kwargs: Any):
+    """Build any of our ids: a ``gym.Env`` (``gym.make``) or, for a fleet id, the PettingZoo
+    ``ParallelEnv`` (``multi_uav_v0.parallel_env``). ``kwargs``: the env's arguments."""
+    fam = family_of(env_id)
+    if not fam.fleet:
+        return gymnasium.make(env_id, **kwargs)
+    from uavplan_env import multi_uav_v0
+
+    return multi_uav_v0.parallel_env(**{**kwargs, **_PETTINGZOO_KWARGS[env_id]})
 
 
 def register_envs() -> None:
     """Register every id above that is not registered yet (so a second call changes nothing)."""
-    for env_id, (entry_point, vector_entry_point) in GYM_ENVS.items():
+    for env_id, (entry_point, vector_entry_point) in _GYM_ENTRY_POINTS.items():
         if env_id not in gymnasium.registry:
             gymnasium.register(id=env_id, entry_point=entry_point, vector_entry_point=vector_entry_point)
     try:
@@ -45,7 +95,7 @@ def register_envs() -> None:
         return
     if not hasattr(pettingzoo, "register"):  # PettingZoo < 1.27 has no registry
         return
-    for env_id, kwargs in PETTINGZOO_ENVS.items():
+    for env_id, kwargs in _PETTINGZOO_KWARGS.items():
         for kind, registry, entry in (
             ("parallel", pettingzoo.parallel_registry, "uavplan_env.multi_uav_v0:parallel_env"),
             ("aec", pettingzoo.aec_registry, "uavplan_env.multi_uav_v0:env"),

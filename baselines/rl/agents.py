@@ -32,7 +32,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from baselines.rl.arena import Arena, Flight
+from baselines.rl.arena import Arena
+from baselines.rl.rollout import Flight
 
 __all__ = ["RL_AGENTS", "Agent", "AgentResult", "MetaheuristicAgent", "SB3Agent", "heldout_scenarios", "import_attr", "make_agent", "matched_max_iter", "play"]
 
@@ -231,10 +232,11 @@ class SB3Agent:
         self.threads = threads
         self.name = name or (self.algo if interface == "oneshot" else f"{self.algo}-seq")
         self.model = None
+        self.rollouts = 0  # rollouts collected to the end in the last training (BudgetCallback.rollouts)
 
     def solve(self, arena: Arena, seed: int) -> Flight:
         fam = arena.family
-        env_id = fam.oneshot if self.interface == "oneshot" else fam.sequential
+        env_id = fam.id(self.interface)
         venv = self._learn(env_id, fam.fleet, arena.env_fn(self.interface), arena.ledger, seed)
         flight = arena.fly() if arena.ledger.best_waypoints is not None else None
         policy = self._policy_flight(arena, env_id, venv, seed)
@@ -242,7 +244,7 @@ class SB3Agent:
         if flight is None:  # the budget ended before any path finished (sequential, tiny budget)
             flight = policy
         flight.extra.update({"policy_cost": policy.cost, "policy_feasible": policy.feasible,
-                             "updates": int(getattr(self.model, "_n_updates", 0))})
+                             "updates": self.rollouts})
         return flight
 
     def _learn(self, env_id: str, fleet: bool, make_env, ledger, seed: int):
@@ -252,34 +254,21 @@ class SB3Agent:
         from baselines.rl import zoo
         from baselines.rl.callbacks import BudgetCallback
         from baselines.rl.train import make_model, set_torch_threads
+        from baselines.rl.vec import make_vec_env
 
         set_torch_threads(self.threads)
         hp = zoo.load_hyperparams(self.algo, env_id, self.hyperparams)
         set_random_seed(int(seed))
         copies = max(1, min(int(hp.get("n_envs", 1)), int(ledger.remaining)))
-        if fleet:
-            from baselines.rl.supersuit_fleet import vec_env_from_factories
-
-            venv = vec_env_from_factories([make_env] * copies, seed)
-        else:
-            from stable_baselines3.common.monitor import Monitor
-            from stable_baselines3.common.vec_env import DummyVecEnv
-
-            venv = DummyVecEnv([lambda: Monitor(make_env()) for _ in range(copies)])
-            venv.seed(int(seed))
+        venv = make_vec_env([make_env] * copies, fleet, int(seed), normalize=hp.get("normalize", False),
+                            gamma=float(hp.get("gamma", 1.0)))
         evals_per_step = copies  # one fleet copy or one single-UAV copy = one evaluation per step
-        normalize = hp.get("normalize", False)
-        if normalize:
-            from stable_baselines3.common.vec_env import VecNormalize
-
-            opts = {"gamma": float(hp.get("gamma", 1.0))}
-            if isinstance(normalize, dict):
-                opts.update(normalize)
-            venv = VecNormalize(venv, **opts)
         self.model = make_model(self.algo, venv, hp, int(seed), device=self.device, fleet=fleet)
         steps_affordable = (int(ledger.remaining) // evals_per_step) * venv.num_envs
+        stop = BudgetCallback(ledger, evals_per_step)
         if steps_affordable > 0:
-            self.model.learn(total_timesteps=steps_affordable, callback=BudgetCallback(ledger, evals_per_step))
+            self.model.learn(total_timesteps=steps_affordable, callback=stop)
+        self.rollouts = stop.rollouts
         return venv
 
     def generalise(self, env_id: str, seed: int, heldout_seeds: list[int], env_kwargs: dict[str, Any] | None = None,
@@ -289,24 +278,18 @@ class SB3Agent:
 
         Returns ``{"costs": (n,), "feasible": (n,), "evaluations": int}`` (costs re-scored by PathCost).
         """
-        from baselines.rl.arena import family_of
         from baselines.rl.evaluate import evaluate_policy
         from baselines.rl.ledger import CountingParallelWrapper, CountingWrapper, Ledger
+        from uavplan_env.registration import family_of, make
 
         fam = family_of(env_id)
-        train_id = fam.oneshot if self.interface == "oneshot" else fam.sequential
+        train_id = fam.id(self.interface)
         kw = {**(env_kwargs or {}), "randomize": True, "difficulty": difficulty}
         ledger = Ledger(self.budget)
-        if fam.fleet:
-            from baselines.rl.supersuit_fleet import make_parallel_env
+        counter = CountingParallelWrapper if fam.fleet else CountingWrapper
 
-            def make_env():
-                return CountingParallelWrapper(make_parallel_env(kw, one_shot=self.interface == "oneshot"), ledger)
-        else:
-            import gymnasium as gym
-
-            def make_env():
-                return CountingWrapper(gym.make(train_id, **kw), ledger)
+        def make_env():
+            return counter(make(train_id, **kw), ledger)
 
         venv = self._learn(train_id, fam.fleet, make_env, ledger, seed)
         costs, feas = [], []
@@ -323,7 +306,7 @@ class SB3Agent:
         from baselines.rl.evaluate import evaluate_policy
 
         norm = getattr(venv, "normalize_obs", None)
-        ep = evaluate_policy(self.model, env_id, episodes=1, seed=int(seed), env_kwargs=arena._env_kwargs_resolved,
+        ep = evaluate_policy(self.model, env_id, episodes=1, seed=int(seed), env_kwargs=arena.env_kwargs,
                              normalize_obs=norm)[0]
         w = np.asarray(ep.waypoints, dtype=np.float64)
         if self.interface == "oneshot":  # its one-shot path, flown in the sequential env like every answer
@@ -334,25 +317,13 @@ class SB3Agent:
 def heldout_scenarios(env_id: str, seeds: list[int], env_kwargs: dict[str, Any] | None = None,
                       difficulty: str = "easy") -> list[Any]:
     """The procedural scenarios that ``reset(seed=s)`` draws with ``randomize=True`` (one per seed)."""
-    from baselines.rl.arena import family_of
+    from uavplan_env.registration import family_of, make
 
-    fam = family_of(env_id)
-    kw = {**(env_kwargs or {}), "randomize": True, "difficulty": difficulty}
+    env = make(family_of(env_id).oneshot, **{**(env_kwargs or {}), "randomize": True, "difficulty": difficulty})
     out = []
-    if fam.fleet:
-        from baselines.rl.supersuit_fleet import make_parallel_env
-
-        env = make_parallel_env(kw, one_shot=True)
-        for s in seeds:
-            env.reset(seed=int(s))
-            out.append(env.scenario)
-    else:
-        import gymnasium as gym
-
-        env = gym.make(fam.oneshot, **kw)
-        for s in seeds:
-            env.reset(seed=int(s))
-            out.append(env.unwrapped.scenario)
+    for s in seeds:
+        env.reset(seed=int(s))
+        out.append(env.unwrapped.scenario)
     env.close()
     return out
 

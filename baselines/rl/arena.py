@@ -9,17 +9,10 @@ path (its best, by default) in the sequential env; that flight is the agent's re
 apart (``flight_steps``), and its return is checked against a fresh ``PathCost`` re-score.
 
 Env families (the "same agent works on any registered id" rule): an arena is built from any of
-our env ids and finds the two members of its family:
-
-================  ==================================  ============================
-family            one-shot (search)                   sequential (flight)
-================  ==================================  ============================
-single UAV        ``uavplan/UAVPathOneShot-v0``       ``uavplan/UAVPath-v0``
-three-UAV fleet   ``uavplan/MultiUAVPathOneShot-v0``  ``uavplan/MultiUAVPath-v0``
-================  ==================================  ============================
-
-The fleet ids are PettingZoo ids (``uavplan_env.multi_uav_v0``); the fleet is planned jointly:
-one decision vector for all UAVs, scored by :class:`~baselines.rl.supersuit_fleet.FleetOneShotVector`.
+our env ids and finds the two members of its family (``uavplan_env.registration``, where the
+families are defined): one-shot for the search, sequential for the flight. The fleet ids are
+PettingZoo ids; the fleet is planned jointly: one decision vector for all UAVs, scored by
+:class:`~baselines.rl.supersuit_fleet.FleetOneShotVector`.
 
 Flying a given path: the sequential env places waypoint ``k`` at
 ``clip(nominal_k + a * max_move, box_k)`` (see ``uavplan_env.envs.core``); the flight inverts
@@ -32,7 +25,6 @@ waypoints equal the requested ones to rounding (~1e-12).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import gymnasium as gym
@@ -44,90 +36,10 @@ from baselines.rl.ledger import (
     CountingWrapper,
     Ledger,
 )
+from baselines.rl.rollout import Flight, fly, replay, rescore, sequential_actions
+from uavplan_env.registration import FLEET, SINGLE, Family, family_of, make
 
-__all__ = ["FLEETS", "SINGLE", "Arena", "Family", "Flight", "family_of", "sequential_actions"]
-
-
-@dataclass(frozen=True)
-class Family:
-    """The env ids of one planning family; ``fleet`` families are PettingZoo modules."""
-
-    name: str
-    oneshot: str
-    sequential: str
-    fleet: bool = False
-
-
-SINGLE = Family("single", "uavplan/UAVPathOneShot-v0", "uavplan/UAVPath-v0")
-# the three-UAV fleet: PettingZoo ids (uavplan_env.multi_uav_v0)
-FLEET = Family("fleet", "uavplan/MultiUAVPathOneShot-v0", "uavplan/MultiUAVPath-v0", fleet=True)
-FLEETS: list[Family] = [FLEET]
-
-
-def family_of(env_id: str) -> Family:
-    """The family an env id belongs to; ``ValueError`` listing the known ids otherwise."""
-    for fam in [SINGLE, *FLEETS]:
-        if env_id in (fam.oneshot, fam.sequential):
-            return fam
-    known = [i for f in [SINGLE, *FLEETS] for i in (f.oneshot, f.sequential)]
-    raise ValueError(f"env id {env_id!r} is not a uavplan planning env; known: {', '.join(known)}")
-
-
-@dataclass
-class Flight:
-    """One flown episode and its independent re-score.
-
-    ``return_`` is the undiscounted episode return; ``cost``/``feasible``/``reason``/``terms``
-    come from a fresh ``PathCost(scenario)`` on the flown ``waypoints`` (``(K, 3)`` or
-    ``(n_uav, K, 3)``, world units); ``gap = return_ + cost`` (0 to rounding).
-    """
-
-    return_: float
-    waypoints: np.ndarray
-    cost: float
-    feasible: bool
-    reason: str
-    terms: dict[str, float]
-    steps: int
-    extra: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def gap(self) -> float:
-        return self.return_ + self.cost
-
-
-def _import_envs() -> None:
-    import uavplan_env  # noqa: F401  (registers the ids)
-
-
-def sequential_actions(scenario: Any, waypoints: np.ndarray, move_scale: float) -> np.ndarray:
-    """Actions ``(K, n_uav, 3)`` that make the sequential env place exactly ``waypoints``.
-
-    ``waypoints`` ``(n_uav, K, 3)``. Inverts the documented decoding of ``uavplan_env.envs.core``,
-    ``w_k = nominal_k + a * max_move`` with ``nominal_k = p + (goal - p) * (g[k+1] - g[k]) /
-    (1 - g[k])`` (``g`` the Greville abscissae of the clamped spline over start, K waypoints and
-    goal; ``p`` the previous waypoint) and ``max_move = move_scale * span / (K + 1)``. Entries are
-    clipped to [-1, 1]; with ``move_scale >= K + 1`` no clipping is ever needed.
-    ``tests/test_rl_agents.py`` checks that the flown waypoints equal the requested ones.
-    """
-    from uavplan_env import spline
-    from uavplan_env.envs.core import (
-        map_span,  # the env's own span, so max_move matches
-    )
-
-    w = np.asarray(waypoints, dtype=np.float64)
-    m, k_total, _ = w.shape
-    goals = np.asarray(scenario.goals, dtype=np.float64)
-    p = np.asarray(scenario.starts, dtype=np.float64).copy()
-    max_move = move_scale * map_span(scenario) / (k_total + 1)
-    g = np.asarray(spline.greville(k_total + 2), dtype=np.float64)
-    step = (g[1:-1] - g[:-2]) / (1.0 - g[:-2])  # (K,)
-    acts = np.empty((k_total, m, 3))
-    for k in range(k_total):  # K steps of one path: the recursion p_k -> p_{k+1} is sequential
-        nominal = p + (goals - p) * step[k]
-        acts[k] = (w[:, k] - nominal) / max_move
-        p = w[:, k]
-    return np.clip(acts, -1.0, 1.0)
+__all__ = ["FLEET", "SINGLE", "Arena", "Family", "Flight", "family_of", "rescore", "sequential_actions"]
 
 
 class Arena:
@@ -153,7 +65,8 @@ class Arena:
     """
 
     def __init__(self, env_id: str, budget: int, scenario: Any = None, env_kwargs: dict[str, Any] | None = None) -> None:
-        _import_envs()
+        import uavplan_env as ue
+
         self.family = family_of(env_id)
         self.env_id = env_id
         kw = dict(env_kwargs or {})
@@ -161,24 +74,22 @@ class Arena:
             raise ValueError("env_kwargs: randomize=True is not allowed in an Arena (one fixed instance); "
                              "use it for training/evaluation of generalisation instead")
         kw.pop("randomize", None)
-        kw.pop("move_scale", None)
+        kw.pop("move_scale", None)  # the search's envs keep the default; the flight sets its own
         if scenario is not None:
             kw["scenario"] = scenario
-        self.env_kwargs = kw
         self.ledger = Ledger(budget)
         self.flight_steps = 0
-        probe = self._make_oneshot_raw()
-        self.scenario = probe.unwrapped.scenario if not self.family.fleet else probe.scenario
+        probe = make(self.family.oneshot, **kw)
+        self.scenario = probe.unwrapped.scenario
+        probe.close()
         self.n_uav = int(np.asarray(self.scenario.starts).shape[0])
         self.n_waypoints = int(self.scenario.n_waypoints)
         self.action_dim = self.n_uav * self.n_waypoints * 3
-        import uavplan_env as ue
-
         prob = ue.PlanningProblem(self.scenario)
         self.lower = np.array(prob.lower, dtype=np.float64)  # the one-shot action's world box
         self.upper = np.array(prob.upper, dtype=np.float64)
-        self._env_kwargs_resolved = {**kw, "scenario": self.scenario}
-        probe.close()
+        #: the kwargs every env of this arena is made with (the scenario resolved)
+        self.env_kwargs: dict[str, Any] = {**kw, "scenario": self.scenario}
         self._vec_cache: dict[int, Any] = {}
         self._started: set[int] = set()
 
@@ -196,13 +107,6 @@ class Arena:
         return int(self.ledger.remaining)
 
     # ---------------------------------------------------------------- counted envs
-    def _make_oneshot_raw(self):
-        if self.family.fleet:
-            from baselines.rl.supersuit_fleet import make_parallel_env
-
-            return make_parallel_env(self.env_kwargs, one_shot=True, family=self.family)
-        return gym.make(self.family.oneshot, **self.env_kwargs)
-
     def oneshot(self, num_envs: int | None = None):
         """A counted one-shot env: a ``gym.Env`` (``num_envs=None``) or the native vector env.
 
@@ -210,21 +114,18 @@ class Arena:
         ``SameStep`` autoreset mode, so every ``step`` scores all ``num_envs`` paths) is cached
         per size. For a fleet family ``num_envs=None`` gives the counted PettingZoo one-shot env.
         """
-        kw = self._env_kwargs_resolved
+        kw = self.env_kwargs
         if num_envs is None:
-            if self.family.fleet:
-                from baselines.rl.supersuit_fleet import make_parallel_env
-
-                return CountingParallelWrapper(make_parallel_env(kw, one_shot=True, family=self.family), self.ledger, one_shot=True)
-            return CountingWrapper(gym.make(self.family.oneshot, **kw), self.ledger, one_shot=True)
+            counter = CountingParallelWrapper if self.family.fleet else CountingWrapper
+            return counter(make(self.family.oneshot, **kw), self.ledger, one_shot=True)
         n = int(num_envs)
         if n < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs!r}")
         if n not in self._vec_cache:
             if self.family.fleet:
-                from baselines.rl.supersuit_fleet import make_fleet_oneshot_vector
+                from baselines.rl.supersuit_fleet import FleetOneShotVector
 
-                venv = make_fleet_oneshot_vector(n, kw, family=self.family)
+                venv = FleetOneShotVector(n, kw)
             else:
                 venv = gym.make_vec(self.family.oneshot, num_envs=n, vectorization_mode="vector_entry_point",
                                     autoreset_mode="SameStep", **kw)
@@ -233,17 +134,12 @@ class Arena:
 
     def sequential(self):
         """A counted sequential env (``gym.Env``; the PettingZoo parallel env for a fleet)."""
-        kw = self._env_kwargs_resolved
-        if self.family.fleet:
-            from baselines.rl.supersuit_fleet import make_parallel_env
-
-            return CountingParallelWrapper(make_parallel_env(kw, one_shot=False, family=self.family), self.ledger)
-        return CountingWrapper(gym.make(self.family.sequential, **kw), self.ledger)
+        counter = CountingParallelWrapper if self.family.fleet else CountingWrapper
+        return counter(make(self.family.sequential, **self.env_kwargs), self.ledger)
 
     def env_fn(self, kind: str = "oneshot") -> Callable[[], Any]:
         """A zero-argument factory of counted envs (``kind`` "oneshot" or "sequential"), for SB3 vec envs."""
-        if kind not in ("oneshot", "sequential"):
-            raise ValueError(f"kind must be 'oneshot' or 'sequential', got {kind!r}")
+        self.family.id(kind)  # validates kind
         return self.oneshot if kind == "oneshot" else self.sequential
 
     def evaluate(self, actions: Any) -> np.ndarray:
@@ -285,28 +181,13 @@ class Arena:
         w = np.asarray(waypoints, dtype=np.float64).reshape(self.n_uav, self.n_waypoints, 3)
         move_scale = float(self.n_waypoints + 1)
         acts = sequential_actions(self.scenario, w, move_scale)
-        kw = {**self._env_kwargs_resolved, "move_scale": move_scale}
-        if self.family.fleet:
-            from baselines.rl.supersuit_fleet import fly_fleet
-
-            ret, flown, steps = fly_fleet(acts, kw, seed, family=self.family)
-        else:
-            env = gym.make(self.family.sequential, **kw)
-            env.reset(seed=seed)
-            ret, steps, info = 0.0, 0, {}
-            for a in acts[:, 0]:
-                _, r, term, trunc, info = env.step(a)
-                ret += float(r)
-                steps += 1
-                if term or trunc:
-                    break
+        env = make(self.family.sequential, **{**self.env_kwargs, "move_scale": move_scale})
+        try:
+            flight = fly(env, replay(acts), seed)
+        finally:
             env.close()
-            flown = np.asarray(info["waypoints"], dtype=np.float64)
-        self.flight_steps += steps
-        from baselines.rl.evaluate import rescore
-
-        cost, feasible, reason, terms = rescore(self.scenario, flown)
-        return Flight(ret, flown, cost, feasible, reason, terms, steps)
+        self.flight_steps += flight.steps
+        return flight
 
     def close(self) -> None:
         for venv in self._vec_cache.values():

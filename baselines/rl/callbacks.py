@@ -47,7 +47,8 @@ class BudgetCallback(BaseCallback):
     (``n_envs`` for single-UAV envs; the number of fleet copies for the SuperSuit fleet env, where
     SB3 sees one sub-env per UAV). The counting wrappers charge the ledger themselves and raise if
     the budget is overrun, so this callback only makes the stop graceful and exact: training ends
-    with ``ledger.remaining < evals_per_step``.
+    with ``ledger.remaining < evals_per_step``. ``rollouts`` counts the rollouts collected to the
+    end (PPO: each one is then trained on; a rollout cut short by the budget is not).
     """
 
     def __init__(self, ledger: Ledger, evals_per_step: int) -> None:
@@ -56,6 +57,10 @@ class BudgetCallback(BaseCallback):
             raise ValueError(f"evals_per_step must be >= 1, got {evals_per_step}")
         self.ledger = ledger
         self.evals_per_step = int(evals_per_step)
+        self.rollouts = 0
+
+    def _on_rollout_end(self) -> None:
+        self.rollouts += 1
 
     def _on_step(self) -> bool:
         return self.ledger.remaining >= self.evals_per_step

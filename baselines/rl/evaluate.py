@@ -15,10 +15,11 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
-__all__ = ["Episode", "evaluate_folder", "evaluate_policy", "obs_normalizer", "rescore", "write_episodes"]
+from baselines.rl.rollout import Flight, fly, model_policy
+
+__all__ = ["Episode", "evaluate_folder", "evaluate_policy", "obs_normalizer", "write_episodes"]
 
 
 @dataclass
@@ -36,27 +37,19 @@ class Episode:
     waypoints: list | None = field(default=None, repr=False)
     cost_terms: dict | None = field(default=None, repr=False)
 
+    @classmethod
+    def of(cls, episode: int, seed: int, flight: Flight) -> Episode:
+        """The record of ``flight``, flown as episode ``episode`` from ``reset(seed=seed)``."""
+        wp = None if flight.waypoints is None else np.asarray(flight.waypoints).tolist()
+        return cls(episode, seed, flight.return_, flight.steps, flight.cost, flight.feasible, flight.reason,
+                   flight.gap, wp, dict(flight.terms) if flight.waypoints is not None else None)
+
     def row(self) -> dict[str, Any]:
         d = asdict(self)
         d.pop("waypoints")
         d.pop("cost_terms")
         d["return"] = d.pop("return_")
         return d
-
-
-def rescore(scenario: Any, waypoints: Any) -> tuple[float, bool, str, dict[str, float]]:
-    """``(total, feasible, reason, terms)`` of one path ``(n_wp, 3)`` or fleet ``(n_uav, n_wp, 3)``.
-
-    A fresh ``uavplan_env.PathCost(scenario)``: the one cost model, independent of the env that flew it.
-    """
-    import uavplan_env as ue
-
-    wp = np.asarray(waypoints, dtype=float)
-    if wp.ndim == 2:
-        wp = wp[None]
-    res = ue.PathCost(scenario)(wp[None])
-    terms = {k: float(np.asarray(v)[0]) for k, v in res.terms.items()}
-    return float(res.total[0]), bool(res.feasible[0]), str(res.reason[0]), terms
 
 
 def obs_normalizer(folder: str | Path):
@@ -89,58 +82,14 @@ def evaluate_policy(
     """
     if not isinstance(episodes, (int, np.integer)) or episodes < 1:
         raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
-    from baselines.rl.train import _import_envs, is_fleet_id
+    from baselines.rl.vec import env_factories
 
-    _import_envs()
-    norm = normalize_obs if normalize_obs is not None else (lambda o: o)
-    if is_fleet_id(env_id):
-        from baselines.rl.supersuit_fleet import FLEET, make_parallel_env
-
-        env = make_parallel_env(env_kwargs, one_shot=env_id == FLEET.oneshot)
-        return [_fly_fleet(model, env, i, seed + i, norm, deterministic) for i in range(episodes)]
-    env = gym.make(env_id, **(env_kwargs or {}))
+    env = env_factories(env_id, 1, env_kwargs)[0]()
+    policy = model_policy(model, normalize_obs, deterministic)
     try:
-        return [_fly_single(model, env, i, seed + i, norm, deterministic) for i in range(episodes)]
+        return [Episode.of(i, seed + i, fly(env, policy, seed + i)) for i in range(episodes)]
     finally:
         env.close()
-
-
-def _fly_single(model, env, i: int, seed: int, norm, deterministic: bool) -> Episode:
-    obs, info = env.reset(seed=seed)
-    total, length, done = 0.0, 0, False
-    while not done:
-        action, _ = model.predict(norm(obs), deterministic=deterministic)
-        obs, reward, terminated, truncated, info = env.step(action)
-        total += float(reward)
-        length += 1
-        done = terminated or truncated
-    return _finish(i, seed, total, length, info.get("waypoints"), getattr(env.unwrapped, "scenario", None))
-
-
-def _fly_fleet(model, env, i: int, seed: int, norm, deterministic: bool) -> Episode:
-    obs, infos = env.reset(seed=seed)
-    agents = list(env.possible_agents)
-    total, length = 0.0, 0
-    while env.agents:
-        live = [a for a in agents if a in obs]
-        batch = np.stack([obs[a] for a in live])
-        acts, _ = model.predict(norm(batch), deterministic=deterministic)
-        obs, rewards, _, _, infos = env.step({a: acts[k] for k, a in enumerate(live)})
-        total += float(sum(rewards.values()))
-        length += 1
-    wps = [infos[a].get("waypoints") for a in agents if a in infos]
-    fleet = None if not wps or any(w is None for w in wps) else np.stack(wps)
-    return _finish(i, seed, total, length, fleet, getattr(env.unwrapped, "scenario", None))
-
-
-def _finish(i: int, seed: int, total: float, length: int, waypoints, scenario) -> Episode:
-    ep = Episode(episode=i, seed=seed, return_=total, length=length)
-    if waypoints is not None and scenario is not None:
-        cost, feasible, reason, terms = rescore(scenario, waypoints)
-        ep.cost, ep.feasible, ep.reason, ep.cost_terms = cost, feasible, reason, terms
-        ep.gap = total + cost
-        ep.waypoints = np.asarray(waypoints).tolist()
-    return ep
 
 
 def evaluate_folder(folder: str | Path, episodes: int = 10, seed: int = 10_000, env_id: str | None = None,

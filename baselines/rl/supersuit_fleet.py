@@ -1,4 +1,4 @@
-"""The three-UAV PettingZoo fleet env for stable-baselines3 (shared policy) and for batched search.
+"""The PettingZoo fleet env for stable-baselines3 (shared policy) and for batched search.
 
 Shared-policy PPO through SuperSuit: every UAV is one sub-env of an SB3 vector env, all acting
 with the same policy on their own observations (which include the other UAVs' offsets). The
@@ -36,30 +36,9 @@ import gymnasium as gym
 import numpy as np
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
-from baselines.rl.arena import FLEET, Family
+from uavplan_env.registration import FLEET
 
-__all__ = [
-    "FLEET",
-    "FLEET_IDS",
-    "FleetMonitor",
-    "FleetOneShotVector",
-    "fly_fleet",
-    "make_fleet_oneshot_vector",
-    "make_fleet_vec_env",
-    "make_parallel_env",
-    "vec_env_from_factories",
-]
-
-FLEET_IDS = (FLEET.sequential, FLEET.oneshot)
-
-
-def make_parallel_env(env_kwargs: dict[str, Any] | None = None, one_shot: bool = False, family: Family | None = None):
-    """``uavplan_env.multi_uav_v0.parallel_env(one_shot=..., **env_kwargs)``."""
-    from uavplan_env import multi_uav_v0
-
-    kw = dict(env_kwargs or {})
-    kw.pop("one_shot", None)
-    return multi_uav_v0.parallel_env(one_shot=one_shot, **kw)
+__all__ = ["FleetMonitor", "FleetOneShotVector", "vec_env_from_factories"]
 
 
 class FleetMonitor(BaseParallelWrapper):
@@ -113,25 +92,6 @@ def vec_env_from_factories(factories: list[Callable[[], Any]], seed: int | None)
     return VecMonitor(_SB3Wrapper(vec))  # VecMonitor: per-UAV episode stats for SB3's logger
 
 
-def make_fleet_vec_env(env_id: str, copies: int, seed: int, env_kwargs: dict[str, Any] | None = None,
-                       monitor_dir: str | Path | None = None, wrapper: Callable | None = None):
-    """The SB3 vector env of ``copies`` fleets (``copies * n_uav`` sub-envs) for ``uavplan train``."""
-    one_shot = env_id == FLEET.oneshot
-
-    def factory(i: int):
-        def make():
-            env = make_parallel_env(env_kwargs, one_shot=one_shot)
-            if wrapper is not None:
-                env = wrapper(env)
-            if monitor_dir is not None:
-                env = FleetMonitor(env, Path(monitor_dir) / f"{i}.monitor.csv", env_id)
-            return env
-
-        return make
-
-    return vec_env_from_factories([factory(i) for i in range(copies)], seed)
-
-
 class FleetOneShotVector(gym.vector.VectorEnv):
     """``n`` copies of the one-shot fleet env scored with ONE batched ``PathCost`` call per step.
 
@@ -153,7 +113,9 @@ class FleetOneShotVector(gym.vector.VectorEnv):
         import uavplan_env as ue
         from uavplan_env.envs.core import OneShotDecoder
 
-        self._env = make_parallel_env(env_kwargs, one_shot=True)  # observations and the scenario
+        from uavplan_env.registration import make
+
+        self._env = make(FLEET.oneshot, **(env_kwargs or {}))  # observations and the scenario
         self.num_envs = int(num_envs)
         self.scenario = self._env.scenario
         agent = self._env.possible_agents[0]
@@ -189,26 +151,3 @@ class FleetOneShotVector(gym.vector.VectorEnv):
 
     def close(self, **kwargs):
         self._env.close()
-
-
-def make_fleet_oneshot_vector(num_envs: int, env_kwargs: dict[str, Any] | None = None, family: Family | None = None):
-    return FleetOneShotVector(num_envs, env_kwargs)
-
-
-def fly_fleet(actions: np.ndarray, env_kwargs: dict[str, Any], seed: int, family: Family | None = None):
-    """Fly sequential actions ``(K, n_uav, 3)`` in the PettingZoo fleet env.
-
-    Returns ``(fleet return, flown waypoints (n_uav, K, 3), steps)``.
-    """
-    env = make_parallel_env(env_kwargs, one_shot=False)
-    env.reset(seed=seed)
-    agents = list(env.possible_agents)
-    ret, steps, infos = 0.0, 0, {}
-    for a in actions:
-        _, rewards, _, _, infos = env.step({ag: a[i] for i, ag in enumerate(agents)})
-        ret += float(sum(rewards.values()))
-        steps += 1
-        if not env.agents:
-            break
-    env.close()
-    return ret, np.stack([infos[ag]["waypoints"] for ag in agents]), steps

@@ -35,9 +35,6 @@ from baselines.rl import zoo
 
 __all__ = ["ALGORITHMS", "TrainResult", "is_fleet_id", "load_trained", "make_env", "make_model", "plot_learning_curve", "read_monitor", "set_numba_threads", "set_torch_threads", "train"]
 
-# gymnasium / pettingzoo ids of the three-UAV fleet env (trained with the SuperSuit shared policy)
-FLEET_IDS = ("uavplan/MultiUAVPath-v0", "uavplan/MultiUAVPathOneShot-v0")
-
 
 def ALGORITHMS() -> dict[str, type]:
     """``{"ppo": PPO, "sac": SAC, "td3": TD3}`` (imports stable-baselines3)."""
@@ -47,7 +44,10 @@ def ALGORITHMS() -> dict[str, type]:
 
 
 def is_fleet_id(env_id: str) -> bool:
-    return env_id in FLEET_IDS
+    """True for the PettingZoo fleet ids (trained with the SuperSuit shared policy)."""
+    from uavplan_env.registration import FLEET
+
+    return env_id in FLEET.ids
 
 
 @dataclass
@@ -64,60 +64,29 @@ class TrainResult:
     hyperparams: dict[str, Any] = field(default_factory=dict)
 
 
-def _import_envs() -> None:
-    try:
-        import uavplan_env  # noqa: F401  (registers the uavplan ids)
-    except ImportError:  # pragma: no cover - uavplan_env is part of this repository
-        pass
-
-
 def make_env(
     env_id: str,
     n_envs: int,
     seed: int,
     env_kwargs: dict[str, Any] | None = None,
     monitor_dir: str | Path | None = None,
-    wrapper: Callable[[gym.Env], gym.Env] | None = None,
+    wrapper: Callable | None = None,
     normalize: bool | dict[str, Any] = False,
     gamma: float = 1.0,
 ):
-    """The SB3 ``VecEnv`` for training: ``n_envs`` Monitor-wrapped copies seeded ``seed + i``.
+    """The SB3 ``VecEnv`` for training: ``n_envs`` Monitor-wrapped copies seeded ``seed + i``
+    (:func:`baselines.rl.vec.make_vec_env`).
 
     ``wrapper`` wraps every copy inside Monitor (e.g. an evaluation counter). For a fleet id,
     ``n_envs`` is the number of fleet copies and ``wrapper`` wraps the PettingZoo parallel env.
     ``normalize`` adds ``VecNormalize`` (True or a mapping of its kwargs; ``gamma`` is passed to it).
     """
-    _import_envs()
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import VecNormalize
+    from baselines.rl.vec import env_factories, make_vec_env
 
-    if n_envs < 1:
+    if isinstance(n_envs, bool) or int(n_envs) < 1:
         raise ValueError(f"n_envs must be >= 1, got {n_envs}")
-    if monitor_dir is not None:
-        Path(monitor_dir).mkdir(parents=True, exist_ok=True)
-    if is_fleet_id(env_id):
-        from baselines.rl.supersuit_fleet import make_fleet_vec_env
-
-        venv = make_fleet_vec_env(env_id, n_envs, seed=seed, env_kwargs=env_kwargs, monitor_dir=monitor_dir, wrapper=wrapper)
-    else:
-        # make_vec_env puts Monitor outermost; ``wrapper`` is applied inside it by _make_single
-        venv = make_vec_env(
-            lambda **kw: _make_single(env_id, env_kwargs, wrapper),
-            n_envs=n_envs,
-            seed=seed,
-            monitor_dir=None if monitor_dir is None else str(monitor_dir),
-        )
-    if normalize:
-        opts = {"gamma": gamma}
-        if isinstance(normalize, dict):
-            opts.update(normalize)
-        venv = VecNormalize(venv, **opts)
-    return venv
-
-
-def _make_single(env_id: str, env_kwargs: dict[str, Any] | None, wrapper) -> gym.Env:
-    env = gym.make(env_id, **(env_kwargs or {}))
-    return wrapper(env) if wrapper is not None else env
+    return make_vec_env(env_factories(env_id, n_envs, env_kwargs, wrapper), is_fleet_id(env_id), seed,
+                        monitor_dir=monitor_dir, env_id=env_id, normalize=normalize, gamma=gamma)
 
 
 def set_torch_threads(threads: int | None) -> None:

@@ -30,7 +30,8 @@ field                default            meaning
 ===================  =================  ==========================================================
 
 A bad value raises :class:`EnvConfigError` (a ``ValueError``) naming the field and what is
-allowed; an unknown keyword raises it too, listing the known ones.
+allowed; an unknown keyword raises :class:`UnknownArgumentError` (both an ``EnvConfigError`` and,
+as Python's own, a ``TypeError``), listing the known ones.
 """
 
 from __future__ import annotations
@@ -45,7 +46,7 @@ import numpy as np
 from uavplan_env.envs.observation import check_layout
 from uavplan_env.envs.rendering import check_render_mode
 
-__all__ = ["DEFAULT_SCENARIOS", "DIFFICULTIES", "INFO_MODES", "EnvConfig", "EnvConfigError", "make_config"]
+__all__ = ["DEFAULT_SCENARIOS", "DIFFICULTIES", "INFO_MODES", "EnvConfig", "EnvConfigError", "UnknownArgumentError", "make_config"]
 
 #: The scenario an env plays when ``scenario`` is None, by env kind.
 DEFAULT_SCENARIOS = {"single": "paper-single", "fleet": "paper-three"}
@@ -55,6 +56,12 @@ INFO_MODES = ("flat", "rich")
 
 class EnvConfigError(ValueError):
     """A bad env argument: the message names the argument and what is allowed."""
+
+
+class UnknownArgumentError(EnvConfigError, TypeError):
+    """An unknown keyword argument. Also a ``TypeError`` worded as Python's own ("got an unexpected
+    keyword argument 'x'"), which clients such as TorchRL's ``GymEnv`` probe for (it retries
+    ``gym.make`` without ``frameskip`` when the env refuses it that way)."""
 
 
 @dataclass(frozen=True)
@@ -125,10 +132,10 @@ def make_config(config: EnvConfig | Mapping[str, Any] | None, kwargs: Mapping[st
     else:
         raise EnvConfigError(f"config must be an EnvConfig, a mapping or None, got {type(config).__name__}")
     merged = {**base, **kwargs}
-    unknown = sorted(k for k in merged if k not in FIELDS)
+    unknown = [k for k in merged if k not in FIELDS]
     if unknown:
-        raise EnvConfigError(f"{what}: unknown argument(s) {', '.join(map(repr, unknown))}; "
-                             f"allowed: {', '.join(FIELDS)}")
+        raise UnknownArgumentError(f"{what}() got an unexpected keyword argument {unknown[0]!r}; "
+                                   f"allowed: {', '.join(FIELDS)}")
     return EnvConfig(**merged)
 
 
