@@ -38,12 +38,15 @@ def polyline(sc, pts, n=None):
 # ---------------------------------------------------------------------- hand-computed terms
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_straight_path_on_flat_terrain(backend):
-    sc = flat([[0, 0, 10]], [[30, 40, 70]])
+    sc = flat([[0, 0, 10]], [[60, 80, 70]])               # climbs 60 over 100: 31 degrees
     res = ue.PathCost(sc, backend=backend)(straight(sc))
     n = sc.n_samples
-    assert res.terms["path"][0] == pytest.approx(math.sqrt(30**2 + 40**2 + 60**2), rel=1e-12)
+    assert res.terms["path"][0] == pytest.approx(math.sqrt(60**2 + 80**2 + 60**2), rel=1e-12)
     # z uniform from 10 to 70 over n samples: variance = 60^2 (n + 1) / (12 (n - 1))
     assert res.terms["height"][0] == pytest.approx(60**2 * (n + 1) / (12 * (n - 1)), rel=1e-12)
+    assert res.path_length[0, 0] == pytest.approx(res.terms["path"][0], rel=1e-15)
+    assert res.max_climb_deg[0, 0] == pytest.approx(math.degrees(math.atan2(60, 100)), rel=1e-9)
+    assert res.max_turn_deg[0, 0] == pytest.approx(0.0, abs=1e-5)
     assert res.terms["curve"][0] == pytest.approx(0.0, abs=1e-12)
     assert res.terms["threat"][0] == 0.0 and res.terms["collision"][0] == 0.0
     assert res.feasible[0] and res.reason[0] == ""
@@ -65,7 +68,8 @@ def corner(phi, n_samples=31, theta_max=60.0):
 
     Control points start, P, P, P, Q, goal with Q and goal on one ray from P: the clamped cubic
     is then the segment start -> P for u in [0, 1/3] and the segment P -> goal for u in [1/3, 1],
-    so the corner sits at u = 1/3, which is sample 10 of 31.
+    so the corner sits at u = 1/3, half-way along the path (arc length 20 of 40), which is
+    sample 15 of 31 (samples are equally spaced along the path).
     """
     d = np.array([np.cos(phi), np.sin(phi), 0.0])
     P = np.array([20.0, 0.0, 10.0])
@@ -80,7 +84,7 @@ def corner(phi, n_samples=31, theta_max=60.0):
 def test_turn_cost_hand_computed(backend):
     sc, W = corner(math.pi / 2, theta_max=120.0)
     S = ue.PathCost(sc, backend=backend).smooth(W)[0, 0]
-    np.testing.assert_allclose(S[10], [20.0, 0.0, 10.0], atol=1e-12)      # the corner is sample 10
+    np.testing.assert_allclose(S[15], [20.0, 0.0, 10.0], atol=1e-9)       # the corner is sample 15
     res = ue.PathCost(sc, backend=backend)(W)
     assert res.terms["curve"][0] == pytest.approx(1.0, abs=1e-9)           # 1 - cos 90 at one vertex
     assert res.terms["path"][0] == pytest.approx(40.0)
@@ -100,7 +104,8 @@ def test_turn_cost_hand_computed(backend):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_curve_cost_nonnegative_and_grows_with_turn(backend):
     # ERRATA 1: J_curve >= 0, increasing in the turn angle, infeasible beyond theta_max
-    angles = np.radians(np.r_[0.0, np.arange(5, 180, 10)])       # avoid the exact 60-degree tie
+    # avoid the exact 60-degree tie, and angles past 165 (the goal would come back to the start)
+    angles = np.radians(np.r_[0.0, np.arange(5, 170, 10)])
     curves, feasible = [], []
     for phi in angles:
         sc, W = corner(phi)
@@ -118,7 +123,7 @@ def test_curve_cost_nonnegative_and_grows_with_turn(backend):
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_corner_between_samples_is_split(backend):
-    # with 30 samples the corner at u = 1/3 falls inside a sample interval: its 90 degrees are
+    # with 30 samples the corner (arc length 20 of 40) falls inside a sample interval: its 90 degrees are
     # shared by the two vertices of that interval; the verdict follows the larger share
     sc, W = corner(math.pi / 2, n_samples=30)
     res = ue.PathCost(sc, backend=backend)(W)
@@ -418,21 +423,24 @@ def test_waypoints_on_the_map_boundary_are_inside(backend):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_stacked_waypoints_cannot_hide_a_turn(backend):
     # the exploit an optimizer found: waypoints piled on one point, then a vertical drop to the
-    # goal. Four coincident control points make the spline stall there (zero-length segments);
-    # the turn between the last real segment and the drop still counts.
+    # goal. Four coincident control points make the spline stall there in its parameter; sampled
+    # along its length the path has no stall: every interval has the same length, and both the
+    # 127-degree turn and the vertical drop are flagged.
     sc = flat([[0, 0, 10]], [[40, 0, 10]], n_waypoints=4, n_samples=31)
     P = [40.0, 0.0, 40.0]
     W = np.array([[P, P, P, P]])
     S = ue.PathCost(sc, backend=backend).smooth(W)[0, 0]
     seg = np.linalg.norm(np.diff(S, axis=0), axis=1)
-    assert (seg < 1e-9).sum() >= 5                      # the stall
+    # no stall: equal intervals, but for the chord that cuts the corner
+    np.testing.assert_allclose(np.sort(seg)[1:], 80.0 / 30, rtol=0.01)
     res = ue.PathCost(sc, backend=backend)(W)
-    assert res.reason[0] == "turn"
-    # approach along (40, 0, 30), departure along (0, 0, -30): cos = -0.6
-    theta = math.acos(-0.6)
-    excess = theta - math.pi / 3
-    assert res.depth["turn"][0, 0] == pytest.approx(excess, abs=1e-9)
-    assert res.terms["curve"][0] == pytest.approx(1.6 + (sc.penalty + sc.penalty_slope * excess) / sc.weights[2])
+    assert res.reason[0] == "turn+climb"
+    # approach along (40, 0, 30), departure along (0, 0, -30): cos = -0.6, shared by the two
+    # vertices of the interval that holds the corner
+    assert res.max_turn_deg[0, 0] > 60.0 and res.max_climb_deg[0, 0] == pytest.approx(90.0)
+    a = np.diff(S, axis=0)
+    cos = np.sum(a[:-1] * a[1:], -1) / seg[:-1] / seg[1:]
+    assert np.arccos(np.clip(cos, -1, 1)).sum() == pytest.approx(math.acos(-0.6), abs=1e-6)
 
 
 def test_fast_kernel_survives_fork_and_threads():

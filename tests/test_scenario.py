@@ -194,7 +194,7 @@ def test_random_scenario_generator_and_bad_args():
 
 
 def test_new_cost_model_is_cheap():
-    # the RL env builds one PathCost per procedural scenario: the spline basis is cached
+    # the RL env builds one PathCost per procedural scenario: the dense spline basis is cached
     a = ue.PathCost(ue.random_scenario(1, "easy"))
     b = ue.PathCost(ue.random_scenario(2, "hard"))
-    assert a.basis is b.basis
+    assert a.compiled.dense_weights is b.compiled.dense_weights

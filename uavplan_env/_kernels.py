@@ -2,9 +2,13 @@
 
 Compiled lazily on the first cost evaluation (never at import) with ``cache=True``, so the
 compile (a few seconds) is paid once per machine, not per process. The kernel computes exactly
-what :func:`uavplan_env.cost._raw_numpy` computes (the numpy reference, cross-checked in
-tests/test_cost.py), with the loops fused so that no (pop, n_samples, n_threats) temporaries are
-built, plus cheap bounding-box prefilters before each exact segment test.
+what :func:`uavplan_env.cost.raw_numpy` computes (the numpy/scipy reference, cross-checked in
+tests/test_cost.py) from the control points: the dense spline (banded basis), its cumulative
+length, the arc-length samples (interpolated along the dense polyline), then every term
+and check with the loops fused so that no (pop, n_samples, n_threats) temporaries are built, plus
+cheap bounding-box prefilters before each exact segment test. It reads the scenario as one
+:class:`~uavplan_env.compiled.CompiledScenario` argument and indexes violations by the codes of
+:mod:`uavplan_env.terms`.
 
 Two drivers share one per-fleet function: ``fleet_serial`` (small populations, e.g. an RL env
 scoring one fleet) and ``fleet_parallel`` (``prange`` over fleets, numba's fork-safe workqueue
@@ -23,6 +27,8 @@ import threading
 import numba
 import numpy as np
 from numba import njit, prange
+
+from uavplan_env.terms import CLIMB, NOFLY, OUT_OF_MAP, PATH_CATEGORIES, RADAR, TERRAIN, TURN
 
 # Fork safety: the default GNU OpenMP layer aborts a forked child ("fork() called from a process
 # already using GNU OpenMP"), and multiprocessing forks on Linux. The workqueue layer is
@@ -84,35 +90,71 @@ def seg_d2(wx, wy, wz, dx, dy, dz, dd):
 
 
 @njit(cache=True)
-def _fleet_one(p, S, box, radars, nofly, consts, peaks, combine_max, use_grid, gz, gext,
-               min_clear, cos_tmax, tmax, leg_eps, safe, sync,
-               length, height, curve, viol, depth, pair_viol, pair_depth):
-    """Every raw quantity of fleet ``p`` (see cost._raw_numpy for the definitions)."""
-    P, U, n, _ = S.shape
+def _fleet_one(p, C, cs, consts, pinv, S, length, height, curve, viol, depth, pair_viol, pair_depth,
+               max_climb, max_turn):
+    """Every raw quantity of fleet ``p`` (see cost.raw_numpy for the definitions)."""
+    P, U, nc, _ = C.shape
+    n = S.shape[2]
+    box = cs.check_box
+    radars = cs.radars
+    nofly = cs.nofly
     nr = radars.shape[0]
     nn = nofly.shape[0]
     nseg = n - 1
+    safe = cs.safe_separation
     safe2 = safe * safe
+    min_clear = cs.min_clearance
+    first = cs.dense_first
+    wts = cs.dense_weights
+    M = first.shape[0]
+    dense = np.empty((M, 3))
+    cum = np.empty(M)
     seg = np.empty((U, nseg))
     for u in range(U):
-        # ---- length, height variance, terrain clearance, map box (per sample)
+        # ---- arc-length samples: dense spline, cumulative chord length, inverse interpolation
+        for i in range(M):
+            f0 = first[i]
+            for a in range(3):
+                dense[i, a] = (wts[i, 0] * C[p, u, f0, a] + wts[i, 1] * C[p, u, f0 + 1, a]
+                               + wts[i, 2] * C[p, u, f0 + 2, a] + wts[i, 3] * C[p, u, f0 + 3, a])
+        cum[0] = 0.0
+        for i in range(1, M):     # chord lengths first (no carried dependency: vectorises) ...
+            ex = dense[i, 0] - dense[i - 1, 0]
+            ey = dense[i, 1] - dense[i - 1, 1]
+            ez = dense[i, 2] - dense[i - 1, 2]
+            cum[i] = math.sqrt(ex * ex + ey * ey + ez * ez)
+        for i in range(1, M):     # ... then their running sum
+            cum[i] += cum[i - 1]
+        Ld = cum[M - 1]
+        k = 0
+        Su = S[p, u]
+        for j in range(n):
+            s = Ld * (j / (n - 1))
+            while k < M - 2 and cum[k + 1] <= s:
+                k += 1
+            sl = cum[k + 1] - cum[k]
+            f = (s - cum[k]) / sl if sl > 0.0 else 0.0
+            f = min(max(f, 0.0), 1.0)
+            for a in range(3):
+                Su[j, a] = dense[k, a] + f * (dense[k + 1, a] - dense[k, a])
+        # ---- height variance, terrain clearance, map box (per sample)
         zsum = 0.0
         tgap = 0.0
         tbad = False
         osum = 0.0
         obad = False
         for k in range(n):
-            x = S[p, u, k, 0]
-            y = S[p, u, k, 1]
-            z = S[p, u, k, 2]
+            x = Su[k, 0]
+            y = Su[k, 1]
+            z = Su[k, 2]
             zsum += z
-            g = min_clear - (z - terrain_h(x, y, consts, peaks, combine_max, use_grid, gz, gext))
+            g = min_clear - (z - terrain_h(x, y, consts, pinv, cs.combine_max, cs.use_grid, cs.grid_z, cs.grid_extent))
             if g > 0.0:
                 tbad = True
                 tgap += g
             o = 0.0
             for a in range(3):
-                c = S[p, u, k, a]
+                c = Su[k, a]
                 if c < box[a, 0]:
                     o += box[a, 0] - c
                 elif c > box[a, 1]:
@@ -123,30 +165,46 @@ def _fleet_one(p, S, box, radars, nofly, consts, peaks, combine_max, use_grid, g
         zmean = zsum / n
         zvar = 0.0
         for k in range(n):
-            dz = S[p, u, k, 2] - zmean
+            dz = Su[k, 2] - zmean
             zvar += dz * dz
         height[p, u] = zvar / n
-        viol[p, u, 0] = tbad
-        depth[p, u, 0] = tgap / n
-        viol[p, u, 3] = obad
-        depth[p, u, 3] = osum / n
-        # ---- segments: length, radar hemispheres, no-fly cylinders (exact tests)
+        viol[p, u, TERRAIN] = tbad
+        depth[p, u, TERRAIN] = tgap / n
+        viol[p, u, OUT_OF_MAP] = obad
+        depth[p, u, OUT_OF_MAP] = osum / n
+        # ---- segments: length, radar hemispheres, no-fly cylinders (exact tests), climb angle
         L = 0.0
         rsum = 0.0
         rbad = False
         nsum = 0.0
         nbad = False
+        cbad = False
+        csum = 0.0
+        smax = 0.0
         for k in range(nseg):
-            x0 = S[p, u, k, 0]
-            y0 = S[p, u, k, 1]
-            z0 = S[p, u, k, 2]
-            dx = S[p, u, k + 1, 0] - x0
-            dy = S[p, u, k + 1, 1] - y0
-            dz = S[p, u, k + 1, 2] - z0
+            x0 = Su[k, 0]
+            y0 = Su[k, 1]
+            z0 = Su[k, 2]
+            dx = Su[k + 1, 0] - x0
+            dy = Su[k + 1, 1] - y0
+            dz = Su[k + 1, 2] - z0
             dd = dx * dx + dy * dy + dz * dz
             sl = math.sqrt(dd)
             seg[u, k] = sl
             L += sl
+            if sl > cs.leg_eps:
+                hz = math.sqrt(dx * dx + dy * dy)
+                adz = abs(dz)
+                if adz > cs.tan_climb_max * hz:
+                    cbad = True
+                    csum += max(math.atan2(adz, hz) - cs.climb_max, 0.0)
+                if hz > 0.0:
+                    sr = adz / hz
+                elif adz > 0.0:
+                    sr = math.inf
+                else:
+                    sr = 0.0
+                smax = max(smax, sr)
             xlo = min(x0, x0 + dx)
             xhi = max(x0, x0 + dx)
             ylo = min(y0, y0 + dy)
@@ -194,10 +252,13 @@ def _fleet_one(p, S, box, radars, nofly, consts, peaks, combine_max, use_grid, g
                     nbad = True
                     nsum += R - math.sqrt(d2)
         length[p, u] = L
-        viol[p, u, 1] = rbad
-        depth[p, u, 1] = rsum / nseg
-        viol[p, u, 2] = nbad
-        depth[p, u, 2] = nsum / nseg
+        viol[p, u, RADAR] = rbad
+        depth[p, u, RADAR] = rsum / nseg
+        viol[p, u, NOFLY] = nbad
+        depth[p, u, NOFLY] = nsum / nseg
+        viol[p, u, CLIMB] = cbad
+        depth[p, u, CLIMB] = csum
+        max_climb[p, u] = math.atan(smax)
         # ---- turning angles of the sampled path (degenerate segments skipped)
         cv = 0.0
         ex = 0.0
@@ -207,28 +268,31 @@ def _fleet_one(p, S, box, radars, nofly, consts, peaks, combine_max, use_grid, g
         ay = 0.0
         az = 0.0
         na = 0.0
+        cmin = 1.0
         for i in range(nseg):
-            bx = S[p, u, i + 1, 0] - S[p, u, i, 0]
-            by = S[p, u, i + 1, 1] - S[p, u, i, 1]
-            bz = S[p, u, i + 1, 2] - S[p, u, i, 2]
+            bx = Su[i + 1, 0] - Su[i, 0]
+            by = Su[i + 1, 1] - Su[i, 1]
+            bz = Su[i + 1, 2] - Su[i, 2]
             nb = seg[u, i]
-            if nb <= leg_eps:
+            if nb <= cs.leg_eps:
                 continue
             if have:
-                cs = (ax * bx + ay * by + az * bz) / (na * nb)
-                cs = min(max(cs, -1.0), 1.0)
-                cv += 1.0 - cs
-                if cs < cos_tmax:
+                c = (ax * bx + ay * by + az * bz) / (na * nb)
+                c = min(max(c, -1.0), 1.0)
+                cv += 1.0 - c
+                cmin = min(cmin, c)
+                if c < cs.cos_theta_max:
                     bad = True
-                    ex += max(math.acos(cs) - tmax, 0.0)
+                    ex += max(math.acos(c) - cs.theta_max, 0.0)
             ax = bx
             ay = by
             az = bz
             na = nb
             have = True
         curve[p, u] = cv
-        viol[p, u, 4] = bad
-        depth[p, u, 4] = ex
+        viol[p, u, TURN] = bad
+        depth[p, u, TURN] = ex
+        max_turn[p, u] = math.acos(cmin)
     if U < 2:
         return
     # ---- shared clock: positions at common ticks, then exact pairwise closest approach
@@ -242,7 +306,7 @@ def _fleet_one(p, S, box, radars, nofly, consts, peaks, combine_max, use_grid, g
         c0 = 0.0
         for j in range(n):
             tau = j / (n - 1)
-            s = tau * Lu if sync else min(tau * Lmax, Lu)
+            s = tau * Lu if cs.synchronous else min(tau * Lmax, Lu)
             while k < n - 2 and c0 + seg[u, k] <= s:
                 c0 += seg[u, k]
                 k += 1
@@ -272,66 +336,51 @@ def _fleet_one(p, S, box, radars, nofly, consts, peaks, combine_max, use_grid, g
 
 
 @njit(cache=True)
-def fleet_serial(S, box, radars, nofly, consts, peaks, combine_max, use_grid, gz, gext,
-                 min_clear, cos_tmax, tmax, leg_eps, safe, sync,
-                 length, height, curve, viol, depth, pair_viol, pair_depth):
-    for p in range(S.shape[0]):
-        _fleet_one(p, S, box, radars, nofly, consts, peaks, combine_max, use_grid, gz, gext,
-                   min_clear, cos_tmax, tmax, leg_eps, safe, sync,
-                   length, height, curve, viol, depth, pair_viol, pair_depth)
+def _terrain_tables(cs):
+    """The terrain constants and peaks in the forms ``terrain_h`` reads: a..g, cos(a), sin(a);
+    peaks x, y, h, 1/xs, 1/ys (multiplications in the hot loop)."""
+    tc = cs.terrain_constants
+    consts = np.empty(9)
+    consts[:7] = tc
+    consts[7] = math.cos(tc[0])
+    consts[8] = math.sin(tc[0])
+    pinv = cs.peaks.copy()
+    for q in range(pinv.shape[0]):
+        pinv[q, 3] = 1.0 / pinv[q, 3]
+        pinv[q, 4] = 1.0 / pinv[q, 4]
+    return consts, pinv
+
+
+@njit(cache=True)
+def fleet_serial(C, cs, S, length, height, curve, viol, depth, pair_viol, pair_depth, max_climb, max_turn):
+    consts, pinv = _terrain_tables(cs)
+    for p in range(C.shape[0]):
+        _fleet_one(p, C, cs, consts, pinv, S, length, height, curve, viol, depth, pair_viol, pair_depth,
+                   max_climb, max_turn)
 
 
 @njit(cache=True, parallel=True)
-def fleet_parallel(S, box, radars, nofly, consts, peaks, combine_max, use_grid, gz, gext,
-                 min_clear, cos_tmax, tmax, leg_eps, safe, sync,
-                 length, height, curve, viol, depth, pair_viol, pair_depth):
-    for p in prange(S.shape[0]):
-        _fleet_one(p, S, box, radars, nofly, consts, peaks, combine_max, use_grid, gz, gext,
-                   min_clear, cos_tmax, tmax, leg_eps, safe, sync,
-                   length, height, curve, viol, depth, pair_viol, pair_depth)
+def fleet_parallel(C, cs, S, length, height, curve, viol, depth, pair_viol, pair_depth, max_climb, max_turn):
+    consts, pinv = _terrain_tables(cs)
+    for p in prange(C.shape[0]):
+        _fleet_one(p, C, cs, consts, pinv, S, length, height, curve, viol, depth, pair_viol, pair_depth,
+                   max_climb, max_turn)
 
 
-def _consts(c) -> np.ndarray:
-    a = float(c[0])
-    return np.array([*map(float, c), math.cos(a), math.sin(a)], dtype=np.float64)
-
-
-def _peaks(peaks: np.ndarray) -> np.ndarray:
-    out = np.array(peaks, dtype=np.float64).reshape(-1, 5)
-    out[:, 3:] = 1.0 / out[:, 3:]
-    return out
-
-
-def raw_numba(model, S: np.ndarray, C: np.ndarray):
-    """The raw per-UAV quantities of ``cost._Raw`` from the fused numba kernel."""
+def raw_numba(cs, C: np.ndarray):
+    """The raw per-UAV quantities (``cost._Raw``) and the arc-length samples of control points
+    ``C`` (pop, n_uav, n_control, 3), from the fused numba kernel."""
     from uavplan_env.cost import _Raw
 
-    sc = model.scenario
-    P, U, n, _ = S.shape
-    length = np.empty((P, U))
-    height = np.empty((P, U))
-    curve = np.empty((P, U))
-    viol = np.zeros((P, U, 5), dtype=np.bool_)
-    depth = np.zeros((P, U, 5))
-    pair_viol = np.zeros((P, U, U), dtype=np.bool_)
-    pair_depth = np.zeros((P, U, U))
-    grid = sc.height_grid
-    if grid is not None:
-        gz = np.ascontiguousarray(grid.z, dtype=np.float64)
-        gext = np.array(grid.extent, dtype=np.float64)
-    else:
-        gz = np.zeros((2, 2))
-        gext = np.array([0.0, 1.0, 0.0, 1.0])
-    args = (np.ascontiguousarray(S), np.ascontiguousarray(model.check_box),
-            np.ascontiguousarray(sc.radars), np.ascontiguousarray(sc.nofly),
-            _consts(sc.terrain_constants), _peaks(sc.peaks),
-            sc.terrain_combine == "max", grid is not None, gz, gext,
-            float(sc.min_clearance), float(model.cos_theta_max), float(sc.theta_max), float(model.leg_eps),
-            float(sc.safe_separation), sc.timing == "synchronous",
-            length, height, curve, viol, depth, pair_viol, pair_depth)
+    P, U = C.shape[:2]
+    out = _Raw.empty(P, U)
+    S = np.empty((P, U, cs.n_samples, 3))
+    args = (np.ascontiguousarray(C), cs, S, out.length, out.height, out.curve, out.viol, out.depth,
+            out.pair_viol, out.pair_depth, out.max_climb, out.max_turn)
+    assert out.viol.shape[-1] == len(PATH_CATEGORIES)
     if P * U >= PARALLEL_MIN_PATHS and numba.get_num_threads() > 1:
         with _PARALLEL_LOCK:     # the fork-safe workqueue layer must not be entered concurrently
             fleet_parallel(*args)
     else:
         fleet_serial(*args)
-    return _Raw(length, height, curve, viol, depth, pair_viol, pair_depth)
+    return out, S

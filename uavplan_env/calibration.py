@@ -16,12 +16,13 @@ from uavplan_env.scenario import Scenario
 __all__ = ["PAPER_SINGLE_DETOURS", "reference_paths", "via_waypoints"]
 
 #: Hand-made detours of paper-single (one via point each: x, y, z), chosen from the map: they
-#: pass west of the (50, 50) peak and the (62, 62) no-fly zone, over radar 0's hemisphere rim.
+#: pass west of the (50, 50) peak and the (62, 62) no-fly zone, over radar 0's hemisphere rim,
+#: climbing at most 42 degrees (the built-in climb limit is 45).
 PAPER_SINGLE_DETOURS = {
     "detour west low (20, 40, 40)": [(20.0, 40.0, 40.0)],
     "detour west (30, 50, 50)": [(30.0, 50.0, 50.0)],
     "detour north-west (40, 60, 60)": [(40.0, 60.0, 60.0)],
-    "detour west high (25, 45, 70)": [(25.0, 45.0, 70.0)],
+    "detour west high (25, 45, 55)": [(25.0, 45.0, 55.0)],
 }
 
 

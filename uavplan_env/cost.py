@@ -1,23 +1,37 @@
 """The batched path cost ``f = w1*J_path + w2*J_height + w3*J_curve + J_o + J_m`` and its verdicts.
 
 One call scores a whole population of fleets ``(pop, n_uav, n_waypoints, 3)``: each UAV's control
-points ``[start, waypoints..., goal]`` are smoothed by the cached clamped cubic B-spline basis
-(one matrix product) into ``n_samples`` points, then every term is computed on the sampled path.
+points ``[start, waypoints..., goal]`` define a clamped cubic B-spline, which is sampled at
+``n_samples`` points **equally spaced along its length** (arc-length sampling), and every term and
+check reads those samples.
+
+Arc-length sampling. A spline sampled at even parameter steps is not sampled evenly along its
+length: its speed ``|dC/du|`` follows the spacing of the control points, so an optimiser could
+bunch waypoints to crowd samples where it pays (a loop at mid-altitude lowered the height
+variance) and stretch one interval over a steep climb. Each path is therefore evaluated at
+``DENSE_PER_INTERVAL * (n_samples - 1) + 1`` parameter-uniform points (one banded matrix
+product), and the samples are the points at arc lengths ``s_j = j/(n_samples - 1) * L`` along that
+dense polyline. Collinear control points however spaced along a segment give exactly the same
+samples, so the cost depends on the flown geometry only; on a curve the samples sit on the dense
+chords, within ``delta^2 kappa / 8`` of the spline (delta the dense spacing: far below 0.1 %).
 
 Terms (per UAV, "before weights"; the fleet's term is the sum over its UAVs):
 
 * ``path``   J_path: length of the sampled (flown) path, world units.
-* ``height`` J_height: variance (ddof 0) of z over the samples (ERRATA 3).
-* ``curve``  J_curve (ERRATA 1): theta_k is the turning angle between consecutive segments of
-  the sampled (flown) path -- the same n_samples points as J_path and J_height, so all three
-  terms read the paper's "N points" alike. Cost ``sum_k (1 - cos theta_k)``: 0 for a straight
-  path, non-negative, growing with each turn. A heading change ``theta_k > theta_max`` between
-  two consecutive segments (a kink of the flown path) is infeasible ("turn"); a corner that falls
-  inside one sample interval is split between its two vertices. A degenerate segment (length
-  <= 1e-9 of the map span: the spline stalls on >= 4 coincident control points) has no direction
-  and is skipped, so the next segment is compared with the last real one; otherwise piling
-  waypoints on one point would hide any turn there (an optimizer found exactly that: waypoints
-  stacked in a map corner, then a vertical drop to the goal).
+* ``height`` J_height: variance (ddof 0) of z over the samples (ERRATA 3), i.e. the variance of
+  altitude along the path's length: a straight climb from 10 to 70 gives ``60^2 (n+1)/(12(n-1))``.
+* ``curve``  J_curve (ERRATA 1): ``sum_k (1 - cos theta_k)`` over the turning angles theta_k
+  between consecutive sample intervals: 0 for a straight path, growing with each turn. The flight
+  limits are checked on the same intervals and their penalties are carried by this term:
+
+  - turn ("turn"): ``theta_k > theta_max`` is infeasible. Samples are ``ds = L/(n_samples-1)``
+    apart, so this is a minimum turning radius ``R_min = ds / (2 sin(theta_max/2))`` (for
+    paper-single, L ~ 150, theta_max = 60 degrees: R_min ~ 1.5 units);
+  - climb ("climb"): the flight-path angle ``atan(|dz| / horizontal distance)`` of every sample
+    interval must not exceed ``climb_max`` (climbs and dives alike).
+
+  A degenerate interval (length <= 1e-9 of the map span, only when a whole path collapses onto a
+  point) has no direction and is skipped.
 * ``threat`` J_o: 0 when clear, else the penalties below. Checked along the sampled path:
 
   - terrain ("terrain"): every sample at least ``min_clearance`` above the ground;
@@ -29,17 +43,17 @@ Terms (per UAV, "before weights"; the fleet's term is the sum over its UAVs):
   - map box ("out-of-map"): every sample inside the box (up to 1e-9 of its span, so that
     waypoints on the boundary are not flagged through float rounding of the spline).
 * ``collision`` J_m (ERRATA 2): UAVs fly their sampled paths at the scenario's common speed on a
-  shared clock (arc-length parameterisation), so at clock tick j every UAV is at arc length
-  ``s_j = j/(n_samples-1) * max_u L_u``; a UAV that has arrived hovers at its goal ("hover at
-  goal": conservative, and why goals must be separated). With ``timing = "synchronous"`` UAV u is
-  at ``s_j = j/(n_samples-1) * L_u`` instead (all arrive together). Between ticks the relative
-  motion of each pair is linear, and the pair's exact closest approach over each tick interval
-  is tested: closer than ``safe_separation`` is infeasible ("separation"). One-UAV: always 0.
+  shared clock, so at clock tick j every UAV is at arc length ``s_j = j/(n_samples-1) * max_u L_u``;
+  a UAV that has arrived hovers at its goal ("hover at goal": conservative, and why goals must be
+  separated). With ``timing = "synchronous"`` UAV u is at ``s_j = j/(n_samples-1) * L_u`` instead
+  (all arrive together). Between ticks the relative motion of each pair is linear, and the pair's
+  exact closest approach over each tick interval is tested: closer than ``safe_separation`` is
+  infeasible ("separation"). One-UAV: always 0.
 
 Penalties (ERRATA 4). The verdicts ``feasible`` / ``reason`` are exact; the scalar stays finite in
 ``penalty_mode = "finite"``: each violated category c (per UAV; per pair for separation) adds
 ``penalty + penalty_slope * depth_c`` where depth_c is the violation depth in world units
-(radians for turns), so a less-violating path ranks better:
+(radians for the flight limits), so a less-violating path ranks better:
 
 ==============  ===============  ============================================================
 category        goes into term   depth_c
@@ -48,13 +62,23 @@ terrain         threat           mean over samples of (min_clearance - clearance
 radar, no-fly   threat           sum over zones of the mean over segments of (R - distance)+
 out-of-map      threat           mean over samples of the distance outside the box
 turn            curve (÷ w3)     sum over turns of (theta_k - theta_max)+, radians
+climb           curve (÷ w3)     sum over intervals of (flight-path angle - climb_max)+, radians
 separation      collision        mean over tick intervals of (safe_separation - distance)+,
                                  the pair's penalty split equally between its two UAVs
 ==============  ===============  ============================================================
 
-The turn penalty is stored as ``(penalty + slope*depth) / w3`` inside ``curve`` so the weighted
-total carries the same constant as any other violation (hence ``w3 > 0`` is required).
+The flight-limit penalties are stored as ``(penalty + slope*depth) / w3`` inside ``curve`` so the
+weighted total carries the same constant as any other violation (hence ``w3 > 0`` is required).
 In ``penalty_mode = "strict"`` the term holding a violation is ``inf`` instead.
+
+Verdicts never lie: a fleet whose total is not finite is never feasible (reason "non-finite" if
+no constraint is violated). Scenarios are bounded at load time so that this cannot happen in
+finite mode, and waypoint coordinates beyond ``WAYPOINT_LIMIT`` (1e12) are scored at that limit.
+
+Memory: populations are scored in chunks of ``CHUNK_PATHS`` paths (fleets x UAVs), so the extra
+memory of a call is bounded by one chunk's temporaries (about 40 MiB with the numba kernel and
+300 MiB with the numpy reference at 100 samples) plus the (pop, n_uav)-sized results, whatever
+the population; the results are identical to one unchunked call.
 
 Identity (exact by construction, up to float rounding):
 ``total == w1*path + w2*height + w3*curve + threat + collision``, fleet-wide and per UAV, and
@@ -70,15 +94,28 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from uavplan_env import spline
+from uavplan_env.compiled import WAYPOINT_LIMIT, CompiledScenario, compile_scenario
 from uavplan_env.scenario import Scenario, load_scenario
-from uavplan_env.terrain import Terrain
+from uavplan_env.terms import (
+    CATEGORIES,
+    CATEGORY_TERM,
+    CLIMB,
+    NOFLY,
+    NON_FINITE,
+    OUT_OF_MAP,
+    PATH_CATEGORIES,
+    RADAR,
+    SEPARATION,
+    TERMS,
+    TERRAIN,
+    TURN,
+)
+from uavplan_env.terrain import Terrain, ground_height
 
-__all__ = ["CATEGORIES", "CostResult", "PathCost", "TERMS", "numba_available"]
+__all__ = ["CATEGORIES", "CHUNK_PATHS", "CostResult", "PathCost", "TERMS", "numba_available"]
 
-TERMS = ("path", "height", "curve", "threat", "collision")
-#: Violation categories in reason strings, in this order ("+"-joined when several apply).
-CATEGORIES = ("terrain", "radar", "no-fly", "out-of-map", "turn", "separation")
-_THREAT_CATS = ("terrain", "radar", "no-fly", "out-of-map")
+#: Paths (fleets x UAVs) scored per chunk: bounds the memory of one call (module docstring).
+CHUNK_PATHS = 4096
 
 
 @dataclass
@@ -91,6 +128,11 @@ class CostResult:
     ``per_uav_reason`` (pop, n_uav); ``depth`` category -> (pop, n_uav) violation depth
     (separation: the UAV's summed pair depths); ``samples`` (pop, n_uav, n_samples, 3) sampled
     paths when asked for, else None.
+
+    Flight diagnostics, per path (pop, n_uav): ``path_length`` (world units, = J_path per UAV),
+    ``max_climb_deg`` (steepest flight-path angle of any sample interval, climb or dive, degrees in
+    [0, 90]) and ``max_turn_deg`` (largest heading change between consecutive sample intervals,
+    degrees in [0, 180]).
     """
 
     total: np.ndarray
@@ -101,6 +143,9 @@ class CostResult:
     per_uav_terms: dict[str, np.ndarray]
     per_uav_feasible: np.ndarray
     per_uav_reason: np.ndarray
+    path_length: np.ndarray
+    max_climb_deg: np.ndarray
+    max_turn_deg: np.ndarray
     depth: dict[str, np.ndarray] = field(default_factory=dict)
     samples: np.ndarray | None = None
 
@@ -115,10 +160,12 @@ def numba_available() -> bool:
 
 def _reason_table() -> np.ndarray:
     names = ["+".join(c for b, c in enumerate(CATEGORIES) if m >> b & 1) for m in range(1 << len(CATEGORIES))]
-    return np.array(names)
+    return np.array(names, dtype=object).astype(str)
 
 
 _REASONS = _reason_table()
+_THREAT_IDX = [i for i, c in enumerate(PATH_CATEGORIES) if CATEGORY_TERM[c] == "threat"]
+_CURVE_IDX = [i for i, c in enumerate(PATH_CATEGORIES) if CATEGORY_TERM[c] == "curve"]
 
 
 @dataclass
@@ -128,18 +175,33 @@ class _Raw:
     length: np.ndarray
     height: np.ndarray
     curve: np.ndarray
-    viol: np.ndarray    # (pop, n_uav, 5) bool: terrain, radar, no-fly, out-of-map, turn
-    depth: np.ndarray   # (pop, n_uav, 5) float
+    viol: np.ndarray        # (pop, n_uav, len(PATH_CATEGORIES)) bool, columns in PATH_CATEGORIES order
+    depth: np.ndarray       # (pop, n_uav, len(PATH_CATEGORIES)) float
     pair_viol: np.ndarray   # (pop, n_uav, n_uav) bool, upper triangle used
     pair_depth: np.ndarray  # (pop, n_uav, n_uav)
+    max_climb: np.ndarray   # steepest flight-path angle, rad
+    max_turn: np.ndarray    # largest turning angle, rad
+
+    @staticmethod
+    def empty(P: int, U: int) -> _Raw:
+        nc = len(PATH_CATEGORIES)
+        return _Raw(np.zeros((P, U)), np.zeros((P, U)), np.zeros((P, U)), np.zeros((P, U, nc), bool),
+                    np.zeros((P, U, nc)), np.zeros((P, U, U), bool), np.zeros((P, U, U)),
+                    np.zeros((P, U)), np.zeros((P, U)))
+
+    @staticmethod
+    def concat(parts: list[_Raw]) -> _Raw:
+        names = _Raw.__dataclass_fields__
+        return _Raw(**{k: np.concatenate([getattr(r, k) for r in parts]) for k in names})
 
 
 class PathCost:
     """The batched cost model of one scenario.
 
-    ``PathCost(sc)`` precomputes the spline basis (cached per (n_control, n_samples)) and the
-    threat tables; ``cost(waypoints)`` returns a :class:`CostResult`. ``waypoints`` is
-    (pop, n_uav, n_waypoints, 3) or (n_uav, n_waypoints, 3) (then pop = 1), world units.
+    ``PathCost(sc)`` compiles the scenario once (:func:`~uavplan_env.compiled.compile_scenario`:
+    threat tables, terrain data, limits, the dense spline basis); ``cost(waypoints)`` returns a
+    :class:`CostResult`. ``waypoints`` is (pop, n_uav, n_waypoints, 3) or (n_uav, n_waypoints, 3)
+    (then pop = 1), world units.
 
     ``backend``: "auto" (numba when installed, else numpy), "numba" or "numpy" (the reference).
     The numba kernel compiles on the first evaluation (cached on disk, ~5 s once per machine),
@@ -160,19 +222,9 @@ class PathCost:
         self.n_waypoints = sc.n_waypoints
         self.n_control = sc.n_waypoints + 2
         self.n_samples = sc.n_samples
-        self.basis = spline.basis_matrix(self.n_control, self.n_samples)
-        self.terrain = Terrain.from_scenario(sc)
-        self.starts = sc.starts
-        self.goals = sc.goals
         self.weights = sc.weights
-        self.cos_theta_max = float(np.cos(sc.theta_max))
-        # the map box widened by 1e-9 of its span: control points on the boundary (optimizers clip
-        # to it) must not be flagged because the spline's rows sum to 1 only up to rounding
-        box = sc.box
-        span = box[:, 1] - box[:, 0]
-        self.check_box = np.stack([box[:, 0] - 1e-9 * span, box[:, 1] + 1e-9 * span], axis=1)
-        # legs shorter than this are degenerate (coincident control points) and carry no direction
-        self.leg_eps = 1e-9 * float(span.max())
+        self.compiled = compile_scenario(sc)
+        self.terrain = Terrain.from_scenario(sc)
 
     # ------------------------------------------------------------------ helpers
     def terrain_height(self, x, y) -> np.ndarray:
@@ -192,47 +244,56 @@ class PathCost:
         return W
 
     def control_points(self, waypoints) -> np.ndarray:
-        """(pop, n_uav, n_waypoints + 2, 3): ``[start, waypoints..., goal]`` per UAV."""
+        """(pop, n_uav, n_waypoints + 2, 3): ``[start, waypoints..., goal]`` per UAV (waypoint
+        coordinates clipped to +-WAYPOINT_LIMIT, see the module docstring)."""
         W = self._check(waypoints)
         P = W.shape[0]
         C = np.empty((P, self.n_uav, self.n_control, 3))
-        C[:, :, 0] = self.starts
-        C[:, :, 1:-1] = W
-        C[:, :, -1] = self.goals
+        C[:, :, 0] = self.compiled.starts
+        np.clip(W, -WAYPOINT_LIMIT, WAYPOINT_LIMIT, out=C[:, :, 1:-1])
+        C[:, :, -1] = self.compiled.goals
         return C
 
     def smooth(self, waypoints) -> np.ndarray:
-        """(pop, n_uav, n_samples, 3): the sampled B-spline paths of ``waypoints``."""
-        return np.matmul(self.basis, self.control_points(waypoints))
+        """(pop, n_uav, n_samples, 3): the flown paths of ``waypoints``, sampled equally along
+        their length (what every term reads)."""
+        return self(waypoints, return_samples=True).samples
 
     # ------------------------------------------------------------------ evaluation
     def __call__(self, waypoints, return_samples: bool = False) -> CostResult:
         C = self.control_points(waypoints)
-        S = np.matmul(self.basis, C)
-        if S.shape[0] == 0:
-            P, U = 0, self.n_uav
-            raw = _Raw(*(np.zeros((P, U)) for _ in range(3)), np.zeros((P, U, 5), bool), np.zeros((P, U, 5)),
-                       np.zeros((P, U, U), bool), np.zeros((P, U, U)))
-        elif self.backend == "numba":
+        P, U = C.shape[:2]
+        step = max(1, CHUNK_PATHS // U)
+        raws, samples = [], []
+        for a in range(0, P, step):   # a loop over memory-bounded chunks, never over fleets
+            raw, S = self._raw(C[a:a + step])
+            raws.append(raw)
+            if return_samples:
+                samples.append(S)
+        if P == 0:
+            raws = [_Raw.empty(0, U)]
+            samples = [np.zeros((0, U, self.n_samples, 3))]
+        raw = raws[0] if len(raws) == 1 else _Raw.concat(raws)
+        S = (samples[0] if len(samples) == 1 else np.concatenate(samples)) if return_samples else None
+        return self._assemble(raw, S)
+
+    def _raw(self, C: np.ndarray) -> tuple[_Raw, np.ndarray]:
+        if self.backend == "numba":
             from uavplan_env import _kernels
 
-            raw = _kernels.raw_numba(self, S, C)
-        else:
-            raw = _raw_numpy(self, S, C)
-        return self._assemble(raw, S if return_samples else None)
+            return _kernels.raw_numba(self.compiled, C)
+        return raw_numpy(self.compiled, C)
 
     def _assemble(self, raw: _Raw, samples) -> CostResult:
         sc = self.scenario
         w1, w2, w3 = self.weights
-        P, U = raw.length.shape
         strict = sc.penalty_mode == "strict"
         viol, depth = raw.viol, raw.depth
-        pen = np.where(viol, sc.penalty + sc.penalty_slope * depth, 0.0)
-        if strict:
-            pen = np.where(viol, np.inf, 0.0)
-        threat = pen[..., :4].sum(axis=-1)
-        curve = raw.curve + pen[..., 4] / w3
+        pen = np.where(viol, np.inf if strict else sc.penalty + sc.penalty_slope * depth, 0.0)
+        threat = pen[..., _THREAT_IDX].sum(axis=-1)
+        curve = raw.curve + pen[..., _CURVE_IDX].sum(axis=-1) / w3
         # collision: a pair's penalty, split equally between its UAVs
+        U = raw.length.shape[1]
         iu = np.triu(np.ones((U, U), dtype=bool), 1)
         pv = raw.pair_viol & iu
         ppen = np.where(pv, np.inf if strict else sc.penalty + sc.penalty_slope * raw.pair_depth, 0.0)
@@ -241,21 +302,26 @@ class PathCost:
         sep_depth = np.where(pv, raw.pair_depth, 0.0)
         sep_depth = sep_depth.sum(axis=2) + sep_depth.sum(axis=1)
 
-        per = {"path": raw.length, "height": raw.height, "curve": curve, "threat": threat, "collision": collision}
+        per = dict(zip(TERMS, (raw.length, raw.height, curve, threat, collision)))
         per_total = w1 * per["path"] + w2 * per["height"] + w3 * per["curve"] + per["threat"] + per["collision"]
         terms = {k: v.sum(axis=1) for k, v in per.items()}
         total = w1 * terms["path"] + w2 * terms["height"] + w3 * terms["curve"] + terms["threat"] + terms["collision"]
 
-        flags = np.concatenate([viol, sep_viol[..., None]], axis=-1)  # (P, U, 6) in CATEGORIES order
+        flags = np.concatenate([viol, sep_viol[..., None]], axis=-1)  # (P, U, n_categories) in CATEGORIES order
         bits = (flags.astype(np.int64) << np.arange(len(CATEGORIES))).sum(axis=-1)
-        per_reason = _REASONS[bits]
         fleet_bits = np.bitwise_or.reduce(bits, axis=1)
-        depth_d = {c: depth[..., i] for i, c in enumerate(CATEGORIES[:5])}
-        depth_d["separation"] = sep_depth
+        per_feasible = (bits == 0) & np.isfinite(per_total)
+        feasible = (fleet_bits == 0) & np.isfinite(total)
+        per_reason = np.where((bits == 0) & ~per_feasible, NON_FINITE, _REASONS[bits])
+        reason = np.where((fleet_bits == 0) & ~feasible, NON_FINITE, _REASONS[fleet_bits])
+        depth_d = {c: depth[..., i] for i, c in enumerate(PATH_CATEGORIES)}
+        depth_d[CATEGORIES[SEPARATION]] = sep_depth
         return CostResult(
-            total=total, terms=terms, feasible=fleet_bits == 0, reason=_REASONS[fleet_bits],
-            per_uav_total=per_total, per_uav_terms=per, per_uav_feasible=bits == 0,
-            per_uav_reason=per_reason, depth=depth_d, samples=samples,
+            total=total, terms=terms, feasible=feasible, reason=reason,
+            per_uav_total=per_total, per_uav_terms=per, per_uav_feasible=per_feasible,
+            per_uav_reason=per_reason, path_length=raw.length,
+            max_climb_deg=np.degrees(raw.max_climb), max_turn_deg=np.degrees(raw.max_turn),
+            depth=depth_d, samples=samples,
         )
 
 
@@ -270,12 +336,46 @@ def _seg_point_dist2(p0, d, c):
     return np.einsum("...k,...k->...", q, q)
 
 
-def _curve_terms(S, cos_tmax, tmax, leg_eps):
-    """Turning angles of the sampled path, degenerate segments (length <= leg_eps) skipped: each
-    segment is compared with the last non-degenerate segment before it."""
-    a = np.diff(S, axis=-2)                      # (P, U, n - 1, 3)
+def _row_searchsorted(cum: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Per row r, the last index i in [0, n - 2] with ``cum[r, i] <= q[r, j]`` (rows of ``cum``
+    non-decreasing): one flat ``searchsorted`` over rows offset apart."""
+    R, n = cum.shape
+    span = float(max(cum[:, -1].max(initial=0.0), q.max(initial=0.0))) + 1.0
+    off = np.arange(R)[:, None] * span
+    idx = np.searchsorted((cum + off).ravel(), (q + off).ravel(), side="right").reshape(q.shape)
+    return np.clip(idx - 1 - np.arange(R)[:, None] * n, 0, n - 2)
+
+
+def _interp_rows(cum, q, values):
+    """Piecewise-linear interpolation per row: ``values`` (R, n, ...) at positions ``q`` (R, m) of
+    the non-decreasing knots ``cum`` (R, n); a zero-length knot interval takes its left value."""
+    R = cum.shape[0]
+    idx = _row_searchsorted(cum, q)
+    rows = np.arange(R)[:, None]
+    c0 = cum[rows, idx]
+    seg = cum[rows, idx + 1] - c0
+    frac = np.clip(np.where(seg > 0, (q - c0) / np.where(seg > 0, seg, 1.0), 0.0), 0.0, 1.0)
+    v0, v1 = values[rows, idx], values[rows, idx + 1]
+    if values.ndim == 3:
+        frac = frac[..., None]
+    return v0 + frac * (v1 - v0)
+
+
+def arc_length_samples(cs: CompiledScenario, C: np.ndarray) -> np.ndarray:
+    """(pop, n_uav, n_samples, 3) samples equally spaced along each path's length (numpy/scipy)."""
+    P, U, nc, _ = C.shape
+    D = np.matmul(spline.basis_matrix(nc, cs.dense_first.shape[0]), C.reshape(P * U, nc, 3))  # (R, n_dense, 3)
+    cum = np.concatenate([np.zeros((P * U, 1)), np.cumsum(np.linalg.norm(np.diff(D, axis=1), axis=-1), axis=1)], axis=1)
+    s = cum[:, -1:] * np.linspace(0.0, 1.0, cs.n_samples)                     # target arc lengths
+    return _interp_rows(cum, s, D).reshape(P, U, cs.n_samples, 3)
+
+
+def _flight_limits(S, cs: CompiledScenario):
+    """J_curve and the turn and climb checks of the sampled paths S (P, U, n, 3)."""
+    a = np.diff(S, axis=-2)                      # (P, U, n - 1, 3) sample intervals
     n = np.linalg.norm(a, axis=-1)
-    valid = n > leg_eps
+    valid = n > cs.leg_eps
+    # turning angles, each interval compared with the last non-degenerate one before it
     idx = np.arange(a.shape[-2])
     last = np.maximum.accumulate(np.where(valid, idx, -1), axis=-1)     # last valid leg <= j
     prev = np.concatenate([np.full(last.shape[:-1] + (1,), -1), last[..., :-1]], axis=-1)  # last valid < j
@@ -284,62 +384,51 @@ def _curve_terms(S, cos_tmax, tmax, leg_eps):
     ap = np.take_along_axis(a, pidx[..., None], axis=-2)
     npv = np.take_along_axis(n, pidx, axis=-1)
     dot = np.einsum("...k,...k->...", ap, a)
-    den = np.where(use, npv * n, 1.0)
-    cos = np.where(use, np.clip(dot / den, -1.0, 1.0), 1.0)
+    cos = np.where(use, np.clip(dot / np.where(use, npv * n, 1.0), -1.0, 1.0), 1.0)
     curve = (1.0 - cos).sum(axis=-1)
-    bad = cos < cos_tmax
-    excess = np.where(bad, np.maximum(np.arccos(cos) - tmax, 0.0), 0.0)
-    return curve, bad.any(axis=-1), excess.sum(axis=-1)
+    turn_bad = cos < cs.cos_theta_max
+    turn_depth = np.where(turn_bad, np.maximum(np.arccos(cos) - cs.theta_max, 0.0), 0.0).sum(axis=-1)
+    max_turn = np.arccos(cos.min(axis=-1, initial=1.0))
+    # flight-path angles: |dz| against the horizontal distance of each interval
+    h = np.hypot(a[..., 0], a[..., 1])
+    adz = np.abs(a[..., 2])
+    climb_bad = valid & (adz > cs.tan_climb_max * h)
+    climb_depth = np.where(climb_bad, np.maximum(np.arctan2(adz, h) - cs.climb_max, 0.0), 0.0).sum(axis=-1)
+    slope = np.where(h > 0, adz / np.where(h > 0, h, 1.0), np.where(adz > 0, np.inf, 0.0))
+    max_climb = np.arctan(np.where(valid, slope, 0.0).max(axis=-1, initial=0.0))
+    return curve, (turn_bad.any(axis=-1), turn_depth, max_turn), (climb_bad.any(axis=-1), climb_depth, max_climb)
 
 
-def _positions_at(S, cum, q):
-    """Points at arc lengths ``q`` (P, U, T) along polylines S (P, U, n, 3) with cumulative length cum."""
-    P, U, n, _ = S.shape
-    R = P * U
-    cumf = cum.reshape(R, n)
-    qf = q.reshape(R, -1)
-    span = float(cumf[:, -1].max()) + 1.0
-    off = np.arange(R)[:, None] * span
-    idx = np.searchsorted((cumf + off).ravel(), (qf + off).ravel(), side="right").reshape(qf.shape)
-    idx = idx - 1 - np.arange(R)[:, None] * n
-    idx = np.clip(idx, 0, n - 2)
-    rows = np.arange(R)[:, None]
-    c0 = cumf[rows, idx]
-    seg = cumf[rows, idx + 1] - c0
-    frac = np.clip(np.where(seg > 0, (qf - c0) / np.where(seg > 0, seg, 1.0), 0.0), 0.0, 1.0)
-    Sf = S.reshape(R, n, 3)
-    p0 = Sf[rows, idx]
-    p1 = Sf[rows, idx + 1]
-    return (p0 + frac[..., None] * (p1 - p0)).reshape(P, U, -1, 3)
-
-
-def _raw_numpy(model: PathCost, S: np.ndarray, C: np.ndarray) -> _Raw:
-    sc = model.scenario
+def raw_numpy(cs: CompiledScenario, C: np.ndarray) -> tuple[_Raw, np.ndarray]:
+    """The raw per-UAV quantities of control points C (pop, n_uav, n_control, 3), and the samples."""
+    S = arc_length_samples(cs, C)
     P, U, n, _ = S.shape
     d = np.diff(S, axis=-2)
     seglen = np.linalg.norm(d, axis=-1)
     length = seglen.sum(axis=-1)
     height = S[..., 2].var(axis=-1)
-    curve, turn_bad, turn_depth = _curve_terms(S, model.cos_theta_max, sc.theta_max, model.leg_eps)
+    curve, turn, climb = _flight_limits(S, cs)
 
-    viol = np.zeros((P, U, 5), dtype=bool)
-    depth = np.zeros((P, U, 5))
-    # terrain clearance at the samples
-    gap = sc.min_clearance - (S[..., 2] - model.terrain.height(S[..., 0], S[..., 1]))
-    viol[..., 0] = (gap > 0).any(axis=-1)
-    depth[..., 0] = np.maximum(gap, 0.0).mean(axis=-1)
+    viol = np.zeros((P, U, len(PATH_CATEGORIES)), dtype=bool)
+    depth = np.zeros((P, U, len(PATH_CATEGORIES)))
+    ground = ground_height(S[..., 0], S[..., 1], cs.terrain_constants, cs.peaks,
+                           "max" if cs.combine_max else "sum",
+                           cs.grid_z if cs.use_grid else None, cs.grid_extent)
+    gap = cs.min_clearance - (S[..., 2] - ground)
+    viol[..., TERRAIN] = (gap > 0).any(axis=-1)
+    depth[..., TERRAIN] = np.maximum(gap, 0.0).mean(axis=-1)
     p0 = S[..., :-1, :]
     nseg = n - 1
-    if sc.radars.shape[0]:
-        c = np.zeros((sc.radars.shape[0], 3))
-        c[:, :2] = sc.radars[:, :2]
-        r = sc.radars[:, 2]
+    if cs.radars.shape[0]:
+        c = np.zeros((cs.radars.shape[0], 3))
+        c[:, :2] = cs.radars[:, :2]
+        r = cs.radars[:, 2]
         d2 = _seg_point_dist2(p0[..., None, :], d[..., None, :], c)      # (P, U, nseg, nr)
         inside = d2 < r * r
-        viol[..., 1] = inside.any(axis=(-1, -2))
-        depth[..., 1] = (np.where(inside, r - np.sqrt(d2), 0.0).sum(axis=-2) / nseg).sum(axis=-1)
-    if sc.nofly.shape[0]:
-        cx, cy, r, h = (sc.nofly[:, i] for i in range(4))
+        viol[..., RADAR] = inside.any(axis=(-1, -2))
+        depth[..., RADAR] = (np.where(inside, r - np.sqrt(d2), 0.0).sum(axis=-2) / nseg).sum(axis=-1)
+    if cs.nofly.shape[0]:
+        cx, cy, r, h = (cs.nofly[:, i] for i in range(4))
         z0 = p0[..., 2][..., None]
         dz = d[..., 2][..., None]
         flat = dz == 0
@@ -360,15 +449,14 @@ def _raw_numpy(model: PathCost, S: np.ndarray, C: np.ndarray) -> _Raw:
         qy = wy - t * dy
         d2 = qx * qx + qy * qy
         inside = ok & (d2 < r * r)
-        viol[..., 2] = inside.any(axis=(-1, -2))
-        depth[..., 2] = (np.where(inside, r - np.sqrt(d2), 0.0).sum(axis=-2) / nseg).sum(axis=-1)
-    box = model.check_box
-    out = np.maximum(box[:, 0] - S, 0.0) + np.maximum(S - box[:, 1], 0.0)   # (P, U, n, 3)
-    outs = out.sum(axis=-1)
-    viol[..., 3] = (outs > 0).any(axis=-1)
-    depth[..., 3] = outs.mean(axis=-1)
-    viol[..., 4] = turn_bad
-    depth[..., 4] = turn_depth
+        viol[..., NOFLY] = inside.any(axis=(-1, -2))
+        depth[..., NOFLY] = (np.where(inside, r - np.sqrt(d2), 0.0).sum(axis=-2) / nseg).sum(axis=-1)
+    box = cs.check_box
+    outs = (np.maximum(box[:, 0] - S, 0.0) + np.maximum(S - box[:, 1], 0.0)).sum(axis=-1)   # (P, U, n)
+    viol[..., OUT_OF_MAP] = (outs > 0).any(axis=-1)
+    depth[..., OUT_OF_MAP] = outs.mean(axis=-1)
+    viol[..., TURN], depth[..., TURN], max_turn = turn
+    viol[..., CLIMB], depth[..., CLIMB], max_climb = climb
 
     pair_viol = np.zeros((P, U, U), dtype=bool)
     pair_depth = np.zeros((P, U, U))
@@ -376,19 +464,17 @@ def _raw_numpy(model: PathCost, S: np.ndarray, C: np.ndarray) -> _Raw:
         cum = np.concatenate([np.zeros((P, U, 1)), np.cumsum(seglen, axis=-1)], axis=-1)
         L = cum[..., -1]
         tau = np.linspace(0.0, 1.0, n)
-        if sc.timing == "synchronous":
+        if cs.synchronous:
             q = L[..., None] * tau
         else:
             q = np.minimum(L.max(axis=1)[:, None, None] * tau, L[..., None])
-        pos = _positions_at(S, cum, q)                        # (P, U, T, 3)
-        safe2 = sc.safe_separation ** 2
+        pos = _interp_rows(cum.reshape(P * U, n), q.reshape(P * U, n), S.reshape(P * U, n, 3)).reshape(P, U, n, 3)
+        safe = cs.safe_separation
         for i in range(U):          # loop over UAV pairs (few), never over fleets
             for j in range(i + 1, U):
                 rel = pos[:, i] - pos[:, j]                   # (P, T, 3)
-                r0 = rel[:, :-1]
-                dr = np.diff(rel, axis=1)
-                d2 = _seg_point_dist2(r0, dr, np.zeros(3))
-                inside = d2 < safe2
+                d2 = _seg_point_dist2(rel[:, :-1], np.diff(rel, axis=1), np.zeros(3))
+                inside = d2 < safe * safe
                 pair_viol[:, i, j] = inside.any(axis=-1)
-                pair_depth[:, i, j] = np.where(inside, sc.safe_separation - np.sqrt(d2), 0.0).mean(axis=-1)
-    return _Raw(length, height, curve, viol, depth, pair_viol, pair_depth)
+                pair_depth[:, i, j] = np.where(inside, safe - np.sqrt(d2), 0.0).mean(axis=-1)
+    return _Raw(length, height, curve, viol, depth, pair_viol, pair_depth, max_climb, max_turn), S

@@ -1,8 +1,21 @@
 """The planning problem as a box-constrained minimisation over a flat decision vector.
 
-Decision vector layout: ``X[p]`` is the C-order flattening of the waypoints
-(n_uav, n_waypoints, 3), i.e. ``dim = n_uav * n_waypoints * 3`` with x, y, z innermost.
-Bounds: the map box for x and y, ``[z_min, z_max]`` of the map box for z.
+Two waypoint encodings (``PlanningProblem(sc, encoding=...)``):
+
+* ``"free"`` (default): ``X[p]`` is the C-order flattening of the waypoints
+  (n_uav, n_waypoints, 3), i.e. ``dim = n_uav * n_waypoints * 3`` with x, y, z innermost. Bounds:
+  the map box.
+* ``"corridor"``: waypoint k of UAV u sits at the fixed fraction ``g_k`` (the spline's Greville
+  abscissa) of its start-goal axis, moved sideways by a lateral offset ``o_k`` (horizontal,
+  perpendicular to the axis; positive to the left of the direction of flight) and flown at the
+  altitude ``z_k``. ``X[p]`` holds ``(o_1, z_1, ..., o_n, z_n)`` per UAV, C-order:
+  ``dim = n_uav * n_waypoints * 2``. Bounds: ``o`` in ``[-D, D]`` with D half the map's
+  horizontal diagonal (any point of the map is reachable from the axis's middle), ``z`` in the
+  map's z range. All-zero offsets at the straight line's altitudes fly exactly the straight path.
+  It halves the dimension and cannot reorder waypoints along the route (no loops by
+  construction); it cannot fly a route that doubles back along its own axis.
+
+Which is the default was decided by measurement (docs/model.md, "Waypoint encodings").
 """
 
 from __future__ import annotations
@@ -13,28 +26,55 @@ from uavplan_env import spline
 from uavplan_env.cost import CostResult, PathCost
 from uavplan_env.scenario import Scenario, load_scenario
 
-__all__ = ["PlanningProblem"]
+__all__ = ["DEFAULT_ENCODING", "ENCODINGS", "PlanningProblem"]
+
+ENCODINGS = ("free", "corridor")
+DEFAULT_ENCODING = "free"
 
 
 class PlanningProblem:
-    """``PlanningProblem(sc)``: ``dim``, ``lower``/``upper`` (dim,), ``decode``/``encode``,
-    ``objective(X) -> (pop,)`` (what the optimizers minimise: ``CostResult.total``),
-    ``evaluate(X) -> CostResult``, ``straight_line() -> (n_uav, n_waypoints, 3)``."""
+    """``PlanningProblem(sc, encoding="free")``: ``dim``, ``lower``/``upper`` (dim,),
+    ``decode``/``encode``, ``objective(X) -> (pop,)`` (what the optimizers minimise:
+    ``CostResult.total``), ``evaluate(X) -> CostResult``, ``straight_line() -> (n_uav,
+    n_waypoints, 3)``. ``encoding``: "free" | "corridor" (module docstring)."""
 
-    def __init__(self, scenario: Scenario | str, cost: PathCost | None = None, backend: str = "auto"):
+    def __init__(self, scenario: Scenario | str, cost: PathCost | None = None, backend: str = "auto",
+                 encoding: str = DEFAULT_ENCODING):
+        if encoding not in ENCODINGS:
+            raise ValueError(f"encoding: got {encoding!r}; allowed: " + " | ".join(repr(e) for e in ENCODINGS))
         self.scenario = load_scenario(scenario)
         self.cost = cost if cost is not None else PathCost(self.scenario, backend=backend)
+        self.encoding = encoding
         sc = self.scenario
         self.n_uav = sc.n_uav
         self.n_waypoints = sc.n_waypoints
         self.shape = (sc.n_uav, sc.n_waypoints, 3)
-        self.dim = int(np.prod(self.shape))
         box = sc.box
-        lo = np.broadcast_to(box[:, 0], self.shape).reshape(-1).copy()
-        hi = np.broadcast_to(box[:, 1], self.shape).reshape(-1).copy()
+        self._g = spline.greville(sc.n_waypoints + 2)[1:-1]          # (n_waypoints,) fractions
+        if encoding == "free":
+            self.var_shape = self.shape
+            lo, hi = box[:, 0], box[:, 1]
+        else:
+            self.var_shape = (sc.n_uav, sc.n_waypoints, 2)
+            half_diag = 0.5 * float(np.hypot(*(box[:2, 1] - box[:2, 0])))
+            lo = np.array([-half_diag, box[2, 0]])
+            hi = np.array([half_diag, box[2, 1]])
+            axis = sc.goals - sc.starts
+            side = np.stack([-axis[:, 1], axis[:, 0]], axis=1)          # left of the direction of flight
+            norm = np.linalg.norm(side, axis=1, keepdims=True)
+            # a vertical start-goal axis has no horizontal direction: offsets then move along x
+            self._side = np.where(norm > 0, side / np.where(norm > 0, norm, 1.0), [[1.0, 0.0]])
+        self.dim = int(np.prod(self.var_shape))
+        lo = np.broadcast_to(lo, self.var_shape).reshape(-1).copy()
+        hi = np.broadcast_to(hi, self.var_shape).reshape(-1).copy()
         lo.setflags(write=False)
         hi.setflags(write=False)
         self.lower, self.upper = lo, hi
+
+    def _axis_points(self) -> np.ndarray:
+        """(n_uav, n_waypoints, 3): the points at the Greville fractions of each start-goal axis."""
+        s, e = self.scenario.starts, self.scenario.goals
+        return s[:, None, :] + self._g[None, :, None] * (e - s)[:, None, :]
 
     def decode(self, X) -> np.ndarray:
         """(pop, dim) or (dim,) -> (pop, n_uav, n_waypoints, 3) waypoints."""
@@ -43,16 +83,30 @@ class PlanningProblem:
             X = X[None]
         if X.ndim != 2 or X.shape[1] != self.dim:
             raise ValueError(f"X: expected shape (pop, {self.dim}) or ({self.dim},), got {np.shape(X)}")
-        return X.reshape((X.shape[0],) + self.shape)
+        V = X.reshape((X.shape[0],) + self.var_shape)
+        if self.encoding == "free":
+            return V
+        W = np.empty((X.shape[0],) + self.shape)
+        W[..., :2] = self._axis_points()[None, ..., :2] + V[..., 0:1] * self._side[None, :, None, :]
+        W[..., 2] = V[..., 1]
+        return W
 
     def encode(self, waypoints) -> np.ndarray:
-        """(pop, n_uav, n_waypoints, 3) or (n_uav, n_waypoints, 3) -> (pop, dim)."""
+        """(pop, n_uav, n_waypoints, 3) or (n_uav, n_waypoints, 3) -> (pop, dim). For "corridor"
+        this is the projection onto the encoding: the lateral offset and the altitude of each
+        waypoint (its position along the axis is fixed by the encoding)."""
         W = np.asarray(waypoints, dtype=np.float64)
         if W.ndim == 3:
             W = W[None]
         if W.shape[1:] != self.shape:
             raise ValueError(f"waypoints: expected shape (pop, {self.shape[0]}, {self.shape[1]}, 3), got {np.shape(waypoints)}")
-        return W.reshape(W.shape[0], self.dim).copy()
+        if self.encoding == "free":
+            return W.reshape(W.shape[0], self.dim).copy()
+        V = np.empty((W.shape[0],) + self.var_shape)
+        rel = W[..., :2] - self._axis_points()[None, ..., :2]
+        V[..., 0] = np.einsum("puwk,uk->puw", rel, self._side)
+        V[..., 1] = W[..., 2]
+        return V.reshape(W.shape[0], self.dim)
 
     def evaluate(self, X, return_samples: bool = False) -> CostResult:
         """Full cost result of decision vectors ``X`` (pop, dim)."""
@@ -67,6 +121,4 @@ class PlanningProblem:
     def straight_line(self) -> np.ndarray:
         """(n_uav, n_waypoints, 3): waypoints on each start-goal segment at the spline's Greville
         abscissae, so the smoothed path is exactly the straight segment at constant speed."""
-        g = spline.greville(self.n_waypoints + 2)[1:-1]
-        s, e = self.scenario.starts, self.scenario.goals
-        return s[:, None, :] + g[None, :, None] * (e - s)[:, None, :]
+        return self._axis_points()

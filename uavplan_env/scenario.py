@@ -28,7 +28,8 @@ TOML layout (every key but ``map`` and ``[[uav]]`` is optional; defaults in :dat
                grid = "heights.npy"   grid_extent = [x0, x1, y0, y1]      # optional user grid
     [threats]  radars = [[x, y, R], ...]   nofly = [[x, y, R, H], ...]
     [[uav]]    start = [x, y, z]   goal = [x, y, z]                       # one table per UAV
-    [path]     n_waypoints = 10   n_samples = 100   theta_max_deg = 60.0   min_clearance = 3.0
+    [path]     n_waypoints = 10   n_samples = 100   theta_max_deg = 60.0   climb_max_deg = 45.0
+               min_clearance = 3.0
     [cost]     weights = [0.4, 0.4, 0.2]
     [fleet]    speed = 1.0   safe_separation = 5.0   timing = "constant-speed"
     [penalty]  mode = "finite"   constant = 1e4   slope = 1e3
@@ -49,6 +50,19 @@ from typing import Any
 
 import numpy as np
 
+from uavplan_env.fields import (
+    MAX_ABS,
+    MAX_PENALTY,
+    ScenarioError,
+    _as_choice,
+    _as_float,
+    _as_int,
+    _as_range,
+    _as_table,
+    _err,
+)
+from uavplan_env.terrain import HeightGrid, Terrain
+
 __all__ = [
     "DEFAULTS",
     "HeightGrid",
@@ -58,10 +72,6 @@ __all__ = [
     "load_scenario",
     "save_scenario",
 ]
-
-
-class ScenarioError(ValueError):
-    """Bad scenario input: the message names the field (TOML key) and the allowed range."""
 
 
 #: Defaults of every optional setting, with the reason for each (the paper gives none; ERRATA 6).
@@ -75,8 +85,13 @@ DEFAULTS: dict[str, Any] = {
     # w = (0.4, 0.4, 0.2): the template's weights; they put the paper-single costs in the
     # paper's 150-250 range (ERRATA 6).
     "weights": (0.4, 0.4, 0.2),
-    # 60 degrees: the middle of the limits seen in public code (45, 60, 65 degrees).
+    # 60 degrees: the middle of the limits seen in public code (45, 60, 65 degrees). It is read
+    # between consecutive arc-length samples, i.e. a minimum turning radius (docs/model.md).
     "theta_max_deg": 60.0,
+    # 45 degrees: the steepest flight-path angle (climb or dive) of any sample interval. Fixed-wing
+    # UAVs climb at 10-20 degrees, multirotors far steeper; 45 keeps a path a small UAV can fly
+    # without forbidding the climbs the paper's 10 -> 70 altitude change needs.
+    "climb_max_deg": 45.0,
     # 3 units = 3 % of the 100-unit map span (public code uses 3-5 %).
     "min_clearance": 3.0,
     # 10 free waypoints: the upper end of the 5-10 seen in public code; the speed targets use it.
@@ -103,170 +118,6 @@ _TERRAIN_KEYS = ("a", "b", "c", "d", "e", "f", "g")
 _TIMINGS = ("constant-speed", "synchronous")
 _COMBINES = ("max", "sum")
 _MODES = ("finite", "strict")
-
-# flat Scenario field -> TOML key (used in error messages so the user can find the field)
-_TOML_KEY = {
-    "name": "name",
-    "description": "description",
-    "x_range": "map.x",
-    "y_range": "map.y",
-    "z_range": "map.z",
-    "terrain_constants": "terrain.a..g",
-    "terrain_combine": "terrain.combine",
-    "peaks": "terrain.peaks",
-    "height_grid": "terrain.grid",
-    "radars": "threats.radars",
-    "nofly": "threats.nofly",
-    "starts": "uav.start",
-    "goals": "uav.goal",
-    "n_waypoints": "path.n_waypoints",
-    "n_samples": "path.n_samples",
-    "theta_max_deg": "path.theta_max_deg",
-    "min_clearance": "path.min_clearance",
-    "weights": "cost.weights",
-    "speed": "fleet.speed",
-    "safe_separation": "fleet.safe_separation",
-    "timing": "fleet.timing",
-    "penalty_mode": "penalty.mode",
-    "penalty": "penalty.constant",
-    "penalty_slope": "penalty.slope",
-}
-
-
-def _err(name: str, problem: str, allowed: str) -> ScenarioError:
-    base = name.split("[")[0]
-    if base in ("starts", "goals") and "[" in name:
-        idx = name[len(base):].split("]")[0] + "]"
-        key = f"uav{idx}.{'start' if base == 'starts' else 'goal'}"
-        return ScenarioError(f"{name} (TOML {key}): {problem}; allowed: {allowed}")
-    key = _TOML_KEY.get(base, name)
-    suffix = name[len(name.split("[")[0]):]
-    label = name if key == name.split("[")[0] else f"{name} (TOML {key}{suffix})"
-    return ScenarioError(f"{label}: {problem}; allowed: {allowed}")
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=np.float64, copy=True)
-    a.setflags(write=False)
-    return a
-
-
-def _as_table(name: str, value: Any, ncol: int, cols: str) -> np.ndarray:
-    """Coerce a list of rows (or an array) to a finite (n, ncol) float64 array."""
-    if value is None:
-        value = ()
-    if isinstance(value, np.ndarray):
-        arr = value
-    else:
-        rows = list(value)
-        for i, row in enumerate(rows):
-            if isinstance(row, (str, bytes)) or not hasattr(row, "__len__"):
-                raise _err(f"{name}[{i}]", f"expected a list of {ncol} numbers [{cols}], got {row!r}",
-                           f"{ncol} numbers [{cols}]")
-            if len(row) != ncol:
-                raise _err(f"{name}[{i}]", f"expected {ncol} numbers [{cols}], got {len(row)}",
-                           f"{ncol} numbers [{cols}]")
-            for v in row:
-                if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-                    raise _err(f"{name}[{i}]", f"expected numbers, got {v!r} ({type(v).__name__})",
-                               f"{ncol} numbers [{cols}]")
-        arr = np.array(rows, dtype=np.float64).reshape(len(rows), ncol)
-    if arr.dtype.kind not in "iuf":
-        raise _err(name, f"expected numbers, got dtype {arr.dtype}", f"(n, {ncol}) numbers [{cols}]")
-    arr = np.asarray(arr, dtype=np.float64)
-    if arr.size == 0:
-        arr = arr.reshape(0, ncol)
-    if arr.ndim != 2 or arr.shape[1] != ncol:
-        raise _err(name, f"expected shape (n, {ncol}), got {arr.shape}", f"(n, {ncol}) numbers [{cols}]")
-    if not np.all(np.isfinite(arr)):
-        raise _err(name, "contains a non-finite number", "finite numbers")
-    return _readonly(arr)
-
-
-def _as_float(name: str, value: Any, lo: float | None = None, hi: float | None = None,
-              lo_open: bool = False, allowed: str | None = None) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise _err(name, f"expected a number, got {value!r} ({type(value).__name__})", allowed or "a number")
-    v = float(value)
-    rng = allowed or (f"{'(' if lo_open else '['}{lo if lo is not None else '-inf'}, "
-                      f"{hi if hi is not None else 'inf'}{']' if hi is not None else ')'}")
-    if not math.isfinite(v):
-        raise _err(name, f"must be finite, got {v}", rng)
-    if lo is not None and (v < lo or (lo_open and v == lo)):
-        raise _err(name, f"out of range, got {v}", rng)
-    if hi is not None and v > hi:
-        raise _err(name, f"out of range, got {v}", rng)
-    return v
-
-
-def _as_int(name: str, value: Any, lo: int, hi: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise _err(name, f"expected an integer, got {value!r} ({type(value).__name__})", f"an integer in [{lo}, {hi}]")
-    v = int(value)
-    if not lo <= v <= hi:
-        raise _err(name, f"out of range, got {v}", f"an integer in [{lo}, {hi}]")
-    return v
-
-
-def _as_range(name: str, value: Any) -> tuple[float, float]:
-    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
-        raise _err(name, f"expected [min, max], got {value!r}", "two numbers min < max")
-    lo = _as_float(name, value[0], allowed="two finite numbers min < max")
-    hi = _as_float(name, value[1], allowed="two finite numbers min < max")
-    if not lo < hi:
-        raise _err(name, f"min must be < max, got [{lo}, {hi}]", "two numbers min < max")
-    return (lo, hi)
-
-
-def _as_choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
-    if not isinstance(value, str) or value not in choices:
-        raise _err(name, f"got {value!r}", " | ".join(repr(c) for c in choices))
-    return value
-
-
-@dataclass(frozen=True, eq=False)
-class HeightGrid:
-    """A user height map: ``z[j, i]`` is the ground height at ``(x_i, y_j)``.
-
-    ``z`` is (ny, nx) with ny, nx >= 2, the grid nodes spanning ``extent = (x0, x1, y0, y1)``
-    evenly (x_i = x0 + i*(x1-x0)/(nx-1)). Heights between nodes are bilinear; outside the extent
-    the edge value is used. ``source`` is the .npy path it came from (or None).
-    """
-
-    z: np.ndarray
-    extent: tuple[float, float, float, float]
-    source: str | None = None
-
-    def __post_init__(self) -> None:
-        z = self.z
-        if isinstance(z, (str, Path)):
-            try:
-                z = np.load(z, allow_pickle=False)
-            except Exception as exc:  # noqa: BLE001 - reported as a scenario error
-                raise _err("height_grid", f"cannot read {str(self.z)!r}: {exc}", "a readable .npy file of a 2-D array") from None
-            if self.source is None:
-                object.__setattr__(self, "source", str(self.z))
-        z = np.asarray(z)
-        if z.ndim != 2 or min(z.shape) < 2 or z.dtype.kind not in "iuf":
-            raise _err("height_grid", f"expected a 2-D numeric array of at least 2x2, got shape {z.shape} dtype {z.dtype}",
-                       "a (ny, nx) float array, ny, nx >= 2")
-        if not np.all(np.isfinite(z)):
-            raise _err("height_grid", "contains a non-finite height", "finite heights")
-        object.__setattr__(self, "z", _readonly(z))
-        ext = self.extent
-        if isinstance(ext, (str, bytes)) or not hasattr(ext, "__len__") or len(ext) != 4:
-            raise _err("terrain.grid_extent", f"expected [x0, x1, y0, y1], got {ext!r}", "four numbers, x0 < x1, y0 < y1")
-        x0, x1 = _as_range("terrain.grid_extent[x]", ext[:2])
-        y0, y1 = _as_range("terrain.grid_extent[y]", ext[2:])
-        object.__setattr__(self, "extent", (x0, x1, y0, y1))
-
-    def __eq__(self, other: object) -> bool:
-        return (isinstance(other, HeightGrid) and self.extent == other.extent
-                and np.array_equal(self.z, other.z))
-
-    def __hash__(self) -> int:
-        return hash((self.extent, self.z.shape, self.z.tobytes()))
-
 
 _ARRAY_FIELDS = {"starts": (3, "x, y, z"), "goals": (3, "x, y, z"), "peaks": (5, "x, y, h, xs, ys"),
                  "radars": (3, "x, y, R"), "nofly": (4, "x, y, R, H")}
@@ -296,6 +147,7 @@ class Scenario:
     nofly: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     weights: tuple[float, float, float] = DEFAULTS["weights"]
     theta_max_deg: float = DEFAULTS["theta_max_deg"]
+    climb_max_deg: float = DEFAULTS["climb_max_deg"]
     min_clearance: float = DEFAULTS["min_clearance"]
     n_waypoints: int = DEFAULTS["n_waypoints"]
     n_samples: int = DEFAULTS["n_samples"]
@@ -337,15 +189,17 @@ class Scenario:
             raise _err("weights[2]", f"w3 must be > 0 (it carries the turn-limit penalty), got {w[2]}", "(0, 1]")
         s(self, "weights", w)
         s(self, "theta_max_deg", _as_float("theta_max_deg", self.theta_max_deg, 0.0, 180.0, lo_open=True))
-        s(self, "min_clearance", _as_float("min_clearance", self.min_clearance, 0.0))
+        s(self, "climb_max_deg", _as_float("climb_max_deg", self.climb_max_deg, 0.0, 90.0, lo_open=True))
+        s(self, "min_clearance", _as_float("min_clearance", self.min_clearance, 0.0, MAX_ABS))
         s(self, "n_waypoints", _as_int("n_waypoints", self.n_waypoints, 2, 200))
         s(self, "n_samples", _as_int("n_samples", self.n_samples, 4, 10_000))
         s(self, "speed", _as_float("speed", self.speed, 0.0, lo_open=True))
-        s(self, "safe_separation", _as_float("safe_separation", self.safe_separation, 0.0))
+        s(self, "safe_separation", _as_float("safe_separation", self.safe_separation, 0.0, MAX_ABS))
         s(self, "timing", _as_choice("timing", self.timing, _TIMINGS))
         s(self, "penalty_mode", _as_choice("penalty_mode", self.penalty_mode, _MODES))
-        s(self, "penalty", _as_float("penalty", self.penalty, 0.0, lo_open=True))
-        s(self, "penalty_slope", _as_float("penalty_slope", self.penalty_slope, 0.0))
+        # bounded so that penalty + slope * depth stays finite for any depth a loaded world allows
+        s(self, "penalty", _as_float("penalty", self.penalty, 0.0, MAX_PENALTY, lo_open=True))
+        s(self, "penalty_slope", _as_float("penalty_slope", self.penalty_slope, 0.0, MAX_PENALTY))
         self._validate_fleet()
 
     def _validate_world(self) -> None:
@@ -368,8 +222,6 @@ class Scenario:
             raise _err("goals", f"{self.goals.shape[0]} goals for {self.starts.shape[0]} starts", "one goal per start")
         lo, hi = self.box[:, 0], self.box[:, 1]
         box = f"inside the map box x in {self.x_range}, y in {self.y_range}, z in {self.z_range}"
-        from uavplan_env.terrain import Terrain  # local: terrain imports this module
-
         terrain = Terrain.from_scenario(self)
         for kind in ("starts", "goals"):
             pts = getattr(self, kind)
@@ -426,6 +278,11 @@ class Scenario:
         """Turn limit in radians."""
         return math.radians(self.theta_max_deg)
 
+    @property
+    def climb_max(self) -> float:
+        """Climb/dive (flight-path angle) limit in radians."""
+        return math.radians(self.climb_max_deg)
+
     def replace(self, **changes: Any) -> Scenario:
         """A new validated Scenario with ``changes`` applied (unknown names raise ScenarioError)."""
         names = {f.name for f in dataclasses.fields(self)}
@@ -467,7 +324,8 @@ class Scenario:
         d["threats"] = {"radars": self.radars.tolist(), "nofly": self.nofly.tolist()}
         d["uav"] = [{"start": s.tolist(), "goal": g.tolist()} for s, g in zip(self.starts, self.goals)]
         d["path"] = {"n_waypoints": self.n_waypoints, "n_samples": self.n_samples,
-                     "theta_max_deg": self.theta_max_deg, "min_clearance": self.min_clearance}
+                     "theta_max_deg": self.theta_max_deg, "climb_max_deg": self.climb_max_deg,
+                     "min_clearance": self.min_clearance}
         d["cost"] = {"weights": list(self.weights)}
         d["fleet"] = {"speed": self.speed, "safe_separation": self.safe_separation, "timing": self.timing}
         d["penalty"] = {"mode": self.penalty_mode, "constant": self.penalty, "slope": self.penalty_slope}
@@ -481,7 +339,7 @@ _SCHEMA: dict[str, dict[str, str]] = {
                 "grid": "height_grid", "grid_extent": "grid_extent"},
     "threats": {"radars": "radars", "nofly": "nofly"},
     "path": {"n_waypoints": "n_waypoints", "n_samples": "n_samples", "theta_max_deg": "theta_max_deg",
-             "min_clearance": "min_clearance"},
+             "climb_max_deg": "climb_max_deg", "min_clearance": "min_clearance"},
     "cost": {"weights": "weights"},
     "fleet": {"speed": "speed", "safe_separation": "safe_separation", "timing": "timing"},
     "penalty": {"mode": "penalty_mode", "constant": "penalty", "slope": "penalty_slope"},

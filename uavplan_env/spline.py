@@ -9,6 +9,11 @@ evenly spaced in [0, 1], endpoints included:
 
 ``B`` comes from ``scipy.interpolate.BSpline.design_matrix`` and is cached per
 (n_control, n_samples), so building a cost model for a new scenario is cheap.
+
+The cost model does not use these parameter-uniform samples directly: the spline's speed
+``|dC/du|`` varies with the spacing of the control points (by 100x on optimised paths), so
+parameter-uniform samples crowd where control points bunch. :func:`banded_basis` gives the
+compact form of ``B`` (4 weights per row) for the dense evaluation behind arc-length sampling.
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["DEGREE", "basis_matrix", "greville", "knots", "smooth"]
+__all__ = ["DEGREE", "banded_basis", "basis_matrix", "greville", "knots", "smooth"]
 
 DEGREE = 3
 
@@ -70,3 +75,18 @@ def smooth(control: np.ndarray, n_samples: int) -> np.ndarray:
     control = np.asarray(control, dtype=np.float64)
     B = basis_matrix(control.shape[-2], n_samples)
     return np.matmul(B, control)
+
+
+@lru_cache(maxsize=64)
+def banded_basis(n_control: int, n_samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """``basis_matrix(n_control, n_samples)`` in banded form: ``first`` (n_samples,) int64 and
+    ``weights`` (n_samples, 4), with ``B[i, first[i] + k] = weights[i, k]`` and every other entry 0
+    (a cubic has at most 4 non-zero basis functions at any parameter). Read-only, cached."""
+    B = basis_matrix(n_control, n_samples)
+    first = np.minimum(np.argmax(B > 0.0, axis=1), n_control - DEGREE - 1).astype(np.int64)
+    weights = np.take_along_axis(B, first[:, None] + np.arange(DEGREE + 1), axis=1)
+    weights = np.ascontiguousarray(weights)
+    for a in (first, weights):
+        a.setflags(write=False)
+    return first, weights
+

@@ -8,18 +8,69 @@ plus Gaussian peaks ``Z2(x, y) = sum_i h_i exp(-((x - x_i)/xs_i)^2 - ((y - y_i)/
 combined as ``max(Z1, Z2)`` (``combine = "max"``, the public template's choice, default) or
 ``Z1 + Z2`` (``combine = "sum"``).
 
-A user height grid (:class:`~uavplan_env.scenario.HeightGrid`) replaces the baseline ``Z1`` by
+A user height grid (:class:`HeightGrid`) replaces the baseline ``Z1`` by
 bilinear interpolation of the grid (edge values outside its extent); the peaks, if any, are still
 combined with it the same way.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from uavplan_env.scenario import HeightGrid, Scenario
+from uavplan_env.fields import _as_range, _err, _readonly
 
-__all__ = ["Terrain", "baseline_height", "bilinear", "peaks_height"]
+if TYPE_CHECKING:  # the scenario builds its terrain; the terrain only reads its fields
+    from uavplan_env.scenario import Scenario
+
+__all__ = ["HeightGrid", "Terrain", "baseline_height", "bilinear", "ground_height", "peaks_height"]
+
+
+@dataclass(frozen=True, eq=False)
+class HeightGrid:
+    """A user height map: ``z[j, i]`` is the ground height at ``(x_i, y_j)``.
+
+    ``z`` is (ny, nx) with ny, nx >= 2, the grid nodes spanning ``extent = (x0, x1, y0, y1)``
+    evenly (x_i = x0 + i*(x1-x0)/(nx-1)). Heights between nodes are bilinear; outside the extent
+    the edge value is used. ``source`` is the .npy path it came from (or None).
+    """
+
+    z: np.ndarray
+    extent: tuple[float, float, float, float]
+    source: str | None = None
+
+    def __post_init__(self) -> None:
+        z = self.z
+        if isinstance(z, (str, Path)):
+            try:
+                z = np.load(z, allow_pickle=False)
+            except Exception as exc:  # noqa: BLE001 - reported as a scenario error
+                raise _err("height_grid", f"cannot read {str(self.z)!r}: {exc}", "a readable .npy file of a 2-D array") from None
+            if self.source is None:
+                object.__setattr__(self, "source", str(self.z))
+        z = np.asarray(z)
+        if z.ndim != 2 or min(z.shape) < 2 or z.dtype.kind not in "iuf":
+            raise _err("height_grid", f"expected a 2-D numeric array of at least 2x2, got shape {z.shape} dtype {z.dtype}",
+                       "a (ny, nx) float array, ny, nx >= 2")
+        if not np.all(np.isfinite(z)):
+            raise _err("height_grid", "contains a non-finite height", "finite heights")
+        object.__setattr__(self, "z", _readonly(z))
+        ext = self.extent
+        if isinstance(ext, (str, bytes)) or not hasattr(ext, "__len__") or len(ext) != 4:
+            raise _err("terrain.grid_extent", f"expected [x0, x1, y0, y1], got {ext!r}", "four numbers, x0 < x1, y0 < y1")
+        x0, x1 = _as_range("terrain.grid_extent[x]", ext[:2])
+        y0, y1 = _as_range("terrain.grid_extent[y]", ext[2:])
+        object.__setattr__(self, "extent", (x0, x1, y0, y1))
+
+    def __eq__(self, other: object) -> bool:
+        return (isinstance(other, HeightGrid) and self.extent == other.extent
+                and np.array_equal(self.z, other.z))
+
+    def __hash__(self) -> int:
+        return hash((self.extent, self.z.shape, self.z.tobytes()))
 
 
 def baseline_height(x, y, constants) -> np.ndarray:
@@ -45,8 +96,11 @@ def peaks_height(x, y, peaks: np.ndarray) -> np.ndarray:
 
 def bilinear(x, y, grid: HeightGrid) -> np.ndarray:
     """Bilinear interpolation of ``grid.z`` at ``(x, y)`` (broadcast arrays), clamped to the extent."""
-    z = grid.z
-    x0, x1, y0, y1 = grid.extent
+    return _bilinear(x, y, grid.z, grid.extent)
+
+
+def _bilinear(x, y, z: np.ndarray, extent) -> np.ndarray:
+    x0, x1, y0, y1 = extent
     ny, nx = z.shape
     x = np.asarray(x, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)
@@ -61,6 +115,18 @@ def bilinear(x, y, grid: HeightGrid) -> np.ndarray:
     z10 = z[j + 1, i]
     z11 = z[j + 1, i + 1]
     return (z00 * (1 - tx) + z01 * tx) * (1 - ty) + (z10 * (1 - tx) + z11 * tx) * ty
+
+
+def ground_height(x, y, constants, peaks: np.ndarray, combine: str,
+                  grid_z: np.ndarray | None = None, grid_extent=None) -> np.ndarray:
+    """Ground height from raw terrain data (what :class:`Terrain` and the compiled scenario hold):
+    the grid (``grid_z`` (ny, nx) over ``grid_extent``) or the analytic baseline, combined with the
+    peaks (n, 5) by ``combine`` ("max" | "sum")."""
+    z1 = _bilinear(x, y, grid_z, grid_extent) if grid_z is not None else baseline_height(x, y, constants)
+    if peaks.shape[0] == 0:
+        return z1
+    z2 = peaks_height(x, y, peaks)
+    return np.maximum(z1, z2) if combine == "max" else z1 + z2
 
 
 class Terrain:
@@ -90,10 +156,8 @@ class Terrain:
 
     def height(self, x, y) -> np.ndarray:
         """Ground height at ``(x, y)``: any broadcastable shapes, world units -> float64 array."""
-        z1 = self.base(x, y)
-        if self.peaks.shape[0] == 0:
-            return z1
-        z2 = peaks_height(x, y, self.peaks)
-        return np.maximum(z1, z2) if self.combine == "max" else z1 + z2
+        g = self.grid
+        return ground_height(x, y, self.constants, self.peaks, self.combine,
+                             None if g is None else g.z, None if g is None else g.extent)
 
     __call__ = height

@@ -1,0 +1,93 @@
+"""A scenario compiled once into the immutable array struct both cost backends read.
+
+:func:`compile_scenario` turns a validated :class:`~uavplan_env.scenario.Scenario` into a
+:class:`CompiledScenario` (a ``NamedTuple`` of float64/int64 arrays and scalars, which numba
+takes as one argument): the fleet's endpoints, the map box used by the checks, the threat tables,
+the terrain data, the limits in the forms the kernels compare against, and the dense spline basis
+behind arc-length sampling. Nothing in it is rebuilt per call.
+
+Arc-length sampling (see :mod:`uavplan_env.cost`): each path's spline is first evaluated at
+``n_dense = DENSE_PER_INTERVAL * (n_samples - 1) + 1`` parameter-uniform points (``dense_first``,
+``dense_weights``: the banded basis), and the ``n_samples`` samples are the points of that dense
+polyline at ``j / (n_samples - 1)`` of its length.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from uavplan_env import spline
+
+__all__ = ["DENSE_PER_INTERVAL", "WAYPOINT_LIMIT", "CompiledScenario", "compile_scenario"]
+
+#: Dense parameter-uniform points per final sample interval. 8 keeps the chord-length error of
+#: the arc length below 0.1 % on the optimised paths of the built-ins (tests/test_cost.py checks
+#: equal spacing to 1 %) at a cost below one terrain evaluation per dense point.
+DENSE_PER_INTERVAL = 8
+#: Waypoint coordinates beyond +-WAYPOINT_LIMIT are scored as if at that limit: a waypoint 1e200
+#: units off the map stays a finite (huge) out-of-map penalty instead of overflowing to inf/NaN.
+WAYPOINT_LIMIT = 1e12
+
+
+class CompiledScenario(NamedTuple):
+    """The cost model's view of one scenario (all arrays read-only float64 unless noted)."""
+
+    starts: np.ndarray          # (n_uav, 3)
+    goals: np.ndarray           # (n_uav, 3)
+    check_box: np.ndarray       # (3, 2) map box widened by 1e-9 of its span (rounding of the spline)
+    radars: np.ndarray          # (n_radar, 3) x, y, R
+    nofly: np.ndarray           # (n_nofly, 4) x, y, R, H
+    terrain_constants: np.ndarray  # (7,) a..g
+    peaks: np.ndarray           # (n_peak, 5) x, y, h, xs, ys
+    combine_max: bool           # terrain: max(baseline, peaks) (else sum)
+    use_grid: bool              # terrain baseline from grid_z (else analytic)
+    grid_z: np.ndarray          # (ny, nx) heights (a 2x2 dummy without a grid)
+    grid_extent: np.ndarray     # (4,) x0, x1, y0, y1
+    min_clearance: float
+    theta_max: float            # turn limit between consecutive sample intervals, rad
+    cos_theta_max: float
+    climb_max: float            # flight-path angle limit of a sample interval, rad
+    tan_climb_max: float        # inf when climb_max = 90 degrees (no limit)
+    leg_eps: float              # intervals shorter than this carry no direction
+    safe_separation: float
+    synchronous: bool           # J_m timing: all UAVs arrive together (else constant speed)
+    n_samples: int
+    dense_first: np.ndarray     # (n_dense,) int64: first control index of each dense row
+    dense_weights: np.ndarray   # (n_dense, 4) its basis weights (parameters evenly spaced in [0, 1])
+
+
+def _ro(a, dtype=np.float64) -> np.ndarray:
+    a = np.ascontiguousarray(a, dtype=dtype)
+    a = a.copy() if a.flags.writeable else a     # never freeze the caller's array
+    a.setflags(write=False)
+    return a
+
+
+def compile_scenario(sc) -> CompiledScenario:
+    """The :class:`CompiledScenario` of ``sc`` (a validated Scenario)."""
+    box = sc.box
+    span = box[:, 1] - box[:, 0]
+    n_control = sc.n_waypoints + 2
+    n_dense = DENSE_PER_INTERVAL * (sc.n_samples - 1) + 1
+    first, weights = spline.banded_basis(n_control, n_dense)
+    grid = sc.height_grid
+    tan_c = math.inf if sc.climb_max_deg >= 90.0 else math.tan(sc.climb_max)
+    return CompiledScenario(
+        starts=_ro(sc.starts), goals=_ro(sc.goals),
+        check_box=_ro(np.stack([box[:, 0] - 1e-9 * span, box[:, 1] + 1e-9 * span], axis=1)),
+        radars=_ro(sc.radars), nofly=_ro(sc.nofly),
+        terrain_constants=_ro(sc.terrain_constants), peaks=_ro(sc.peaks),
+        combine_max=sc.terrain_combine == "max", use_grid=grid is not None,
+        grid_z=_ro(grid.z if grid is not None else np.zeros((2, 2))),
+        grid_extent=_ro(grid.extent if grid is not None else (0.0, 1.0, 0.0, 1.0)),
+        min_clearance=float(sc.min_clearance),
+        theta_max=float(sc.theta_max), cos_theta_max=float(math.cos(sc.theta_max)),
+        climb_max=float(sc.climb_max), tan_climb_max=float(tan_c),
+        leg_eps=1e-9 * float(span.max()),
+        safe_separation=float(sc.safe_separation), synchronous=sc.timing == "synchronous",
+        n_samples=int(sc.n_samples),
+        dense_first=_ro(first, np.int64), dense_weights=_ro(weights),
+    )

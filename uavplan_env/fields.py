@@ -1,0 +1,153 @@
+"""Validated coercion of scenario fields: the one error type and the checks that name each field.
+
+Every bad value raises one :class:`ScenarioError` naming the field as its TOML key and the allowed
+range. Numbers that describe the world (coordinates, sizes, heights) are bounded by
+:data:`MAX_ABS` = 1e9: with a 100-unit map that is far beyond any sensible input, and it keeps
+every square and sum the cost model forms finite (``1e9**2 * 1e4`` samples is ~1e22), so a
+scenario that loads can never produce an overflowing (non-finite) cost.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+__all__ = ["MAX_ABS", "MAX_PENALTY", "ScenarioError"]
+
+#: Largest magnitude accepted for a world number (coordinate, radius, height, width, clearance).
+MAX_ABS = 1e9
+#: Largest violation constant and slope: ``1e15 + 1e15 * depth`` stays finite for any depth.
+MAX_PENALTY = 1e15
+
+
+class ScenarioError(ValueError):
+    """Bad scenario input: the message names the field (TOML key) and the allowed range."""
+
+
+# flat Scenario field -> TOML key (used in error messages so the user can find the field)
+_TOML_KEY = {
+    "name": "name",
+    "description": "description",
+    "x_range": "map.x",
+    "y_range": "map.y",
+    "z_range": "map.z",
+    "terrain_constants": "terrain.a..g",
+    "terrain_combine": "terrain.combine",
+    "peaks": "terrain.peaks",
+    "height_grid": "terrain.grid",
+    "radars": "threats.radars",
+    "nofly": "threats.nofly",
+    "starts": "uav.start",
+    "goals": "uav.goal",
+    "n_waypoints": "path.n_waypoints",
+    "n_samples": "path.n_samples",
+    "theta_max_deg": "path.theta_max_deg",
+    "climb_max_deg": "path.climb_max_deg",
+    "min_clearance": "path.min_clearance",
+    "weights": "cost.weights",
+    "speed": "fleet.speed",
+    "safe_separation": "fleet.safe_separation",
+    "timing": "fleet.timing",
+    "penalty_mode": "penalty.mode",
+    "penalty": "penalty.constant",
+    "penalty_slope": "penalty.slope",
+}
+
+
+def _err(name: str, problem: str, allowed: str) -> ScenarioError:
+    base = name.split("[")[0]
+    if base in ("starts", "goals") and "[" in name:
+        idx = name[len(base):].split("]")[0] + "]"
+        key = f"uav{idx}.{'start' if base == 'starts' else 'goal'}"
+        return ScenarioError(f"{name} (TOML {key}): {problem}; allowed: {allowed}")
+    key = _TOML_KEY.get(base, name)
+    suffix = name[len(name.split("[")[0]):]
+    label = name if key == name.split("[")[0] else f"{name} (TOML {key}{suffix})"
+    return ScenarioError(f"{label}: {problem}; allowed: {allowed}")
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=np.float64, copy=True)
+    a.setflags(write=False)
+    return a
+
+
+def _as_table(name: str, value: Any, ncol: int, cols: str) -> np.ndarray:
+    """Coerce a list of rows (or an array) to a finite (n, ncol) float64 array."""
+    if value is None:
+        value = ()
+    if isinstance(value, np.ndarray):
+        arr = value
+    else:
+        rows = list(value)
+        for i, row in enumerate(rows):
+            if isinstance(row, (str, bytes)) or not hasattr(row, "__len__"):
+                raise _err(f"{name}[{i}]", f"expected a list of {ncol} numbers [{cols}], got {row!r}",
+                           f"{ncol} numbers [{cols}]")
+            if len(row) != ncol:
+                raise _err(f"{name}[{i}]", f"expected {ncol} numbers [{cols}], got {len(row)}",
+                           f"{ncol} numbers [{cols}]")
+            for v in row:
+                if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+                    raise _err(f"{name}[{i}]", f"expected numbers, got {v!r} ({type(v).__name__})",
+                               f"{ncol} numbers [{cols}]")
+        arr = np.array(rows, dtype=np.float64).reshape(len(rows), ncol)
+    if arr.dtype.kind not in "iuf":
+        raise _err(name, f"expected numbers, got dtype {arr.dtype}", f"(n, {ncol}) numbers [{cols}]")
+    arr = np.asarray(arr, dtype=np.float64)
+    if arr.size == 0:
+        arr = arr.reshape(0, ncol)
+    if arr.ndim != 2 or arr.shape[1] != ncol:
+        raise _err(name, f"expected shape (n, {ncol}), got {arr.shape}", f"(n, {ncol}) numbers [{cols}]")
+    if not np.all(np.isfinite(arr)):
+        raise _err(name, "contains a non-finite number", "finite numbers")
+    if arr.size and float(np.abs(arr).max()) > MAX_ABS:
+        raise _err(name, f"a number is too large ({float(np.abs(arr).max()):.3g})",
+                   f"finite numbers of magnitude <= {MAX_ABS:g}")
+    return _readonly(arr)
+
+
+def _as_float(name: str, value: Any, lo: float | None = None, hi: float | None = None,
+              lo_open: bool = False, allowed: str | None = None) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise _err(name, f"expected a number, got {value!r} ({type(value).__name__})", allowed or "a number")
+    v = float(value)
+    rng = allowed or (f"{'(' if lo_open else '['}{lo if lo is not None else '-inf'}, "
+                      f"{hi if hi is not None else 'inf'}{']' if hi is not None else ')'}")
+    if not math.isfinite(v):
+        raise _err(name, f"must be finite, got {v}", rng)
+    if lo is not None and (v < lo or (lo_open and v == lo)):
+        raise _err(name, f"out of range, got {v}", rng)
+    if hi is not None and v > hi:
+        raise _err(name, f"out of range, got {v}", rng)
+    return v
+
+
+def _as_int(name: str, value: Any, lo: int, hi: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise _err(name, f"expected an integer, got {value!r} ({type(value).__name__})", f"an integer in [{lo}, {hi}]")
+    v = int(value)
+    if not lo <= v <= hi:
+        raise _err(name, f"out of range, got {v}", f"an integer in [{lo}, {hi}]")
+    return v
+
+
+def _as_range(name: str, value: Any) -> tuple[float, float]:
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
+        raise _err(name, f"expected [min, max], got {value!r}", "two numbers min < max")
+    allowed = f"two finite numbers min < max, of magnitude <= {MAX_ABS:g}"
+    lo = _as_float(name, value[0], -MAX_ABS, MAX_ABS, allowed=allowed)
+    hi = _as_float(name, value[1], -MAX_ABS, MAX_ABS, allowed=allowed)
+    if not lo < hi:
+        raise _err(name, f"min must be < max, got [{lo}, {hi}]", "two numbers min < max")
+    return (lo, hi)
+
+
+def _as_choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
+    if not isinstance(value, str) or value not in choices:
+        raise _err(name, f"got {value!r}", " | ".join(repr(c) for c in choices))
+    return value
+
+
