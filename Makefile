@@ -17,9 +17,10 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
-## The main job: SDSCHO plans the default scenario; writes out/demo/result.json and out/demo/path.png
+## The main job: SDSCHO plans the default scenario; writes out/demo/result.json, path.png, top.png and
+## fleet.gif (the flight on the shared clock, 10 fps, 10 s)
 demo: $(STAMP)
-	$(BIN)/uavplan plan --scenario paper-single --algorithm sdscho --seed 0 --pop-size 30 --iterations 300 --out out/demo
+	$(BIN)/uavplan plan --scenario paper-single --algorithm sdscho --seed 0 --pop-size 30 --iterations 300 --out out/demo --animate
 
 ## The default test suite (slow tests excluded; ~10 minutes on 2 cores at most)
 test: $(STAMP)

@@ -3,6 +3,13 @@
 Each sub-command lives in its own module, which exposes ``add_parser(subparsers)`` (registering
 its arguments and ``set_defaults(func=run)``). Those modules import heavy dependencies (torch,
 stable-baselines3, ray) inside ``run`` only, so ``uavplan plan`` never pays for them.
+
+Bad user input never ends in a traceback: every argument is checked before any work starts
+(argparse types, then the conventions every command shares: ``--seed`` is an integer >= 0,
+``--out`` a directory that is writable or can be created), and a mistake is one line on stderr,
+``uavplan COMMAND: error: <argument>: <what is allowed>``, with exit code 2. A command's ``run``
+reports a later finding by raising ``SystemExit("uavplan COMMAND: ...")``; :func:`main` prints
+it as that one line and raises :class:`UsageExit` (status 2, ``str()`` the message).
 """
 
 from __future__ import annotations
@@ -10,6 +17,8 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+
+from baselines.cliargs import out_dir_problem
 
 # command -> module providing add_parser(subparsers) and run(args) -> int
 COMMANDS = {
@@ -19,9 +28,27 @@ COMMANDS = {
     "evaluate": "baselines.rl.cli_evaluate",
 }
 
+USAGE_ERROR = 2  # argparse's exit status for bad arguments; every user mistake uses it
+
+
+class UsageExit(SystemExit):
+    """Exit status 2 for a user mistake whose one-line message is already on stderr; ``str()`` is
+    that message (so callers of :func:`main` and tests can read it)."""
+
+    def __init__(self, message: str):
+        super().__init__(message)
+        self.code = USAGE_ERROR
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (no usage block): ``PROG: error: MESSAGE (see PROG --help)``."""
+
+    def error(self, message: str):
+        self.exit(USAGE_ERROR, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="uavplan", description=__doc__.splitlines()[0])
+    parser = Parser(prog="uavplan", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, module in COMMANDS.items():
         try:
@@ -36,12 +63,44 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _command(args: argparse.Namespace) -> str:
+    return " ".join(["uavplan", args.command] + ([args.bench_command] if getattr(args, "bench_command", None) else []))
+
+
+def check_common(args: argparse.Namespace) -> str | None:
+    """The first problem with the arguments every command shares (``--seed``, ``--out``), or None."""
+    seed = getattr(args, "seed", None)
+    if isinstance(seed, int) and not isinstance(seed, bool) and seed < 0:
+        return f"argument --seed: must be an integer >= 0, got {seed}"
+    out = getattr(args, "out", None)
+    if isinstance(out, str) and out:
+        problem = out_dir_problem(out)
+        if problem:
+            return f"argument --out: {problem}"
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    prog = _command(args)
     if getattr(args, "_missing", None):
         parser.error(f"'{args.command}' needs the package '{args._missing}': pip install 'uavplan[rl,ray]'")
-    return int(args.func(args) or 0)
+    problem = check_common(args)
+    if problem:
+        problem = f"{prog}: error: {problem}"
+        print(problem, file=sys.stderr)
+        raise UsageExit(problem)
+    try:
+        return int(args.func(args) or 0)
+    except SystemExit as exc:
+        if isinstance(exc.code, str):      # a command's own one-line report of a user mistake
+            print(exc.code, file=sys.stderr)
+            raise UsageExit(exc.code) from None
+        raise
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -4,17 +4,27 @@
 
 Before planning it prints the cost terms of the straight start-goal path and a few hand-made
 detours (the calibration of ERRATA 6). ``--algorithm straight`` skips the optimizer and reports
-the straight path itself.
+the straight path itself. ``--animate`` also writes ``fleet.gif`` (the fleet flying its paths on
+the shared clock, :func:`uavplan_env.render.animate_fleet`), ``--html`` writes ``plan.html`` (an
+interactive 3-D view, :func:`uavplan_env.render_html.save_html`; needs the ``viz`` extra).
+
+Every argument is checked before any work starts (the scenario is loaded, the optimizer built,
+``--out`` probed); a mistake ends in one line naming the argument. The progress bar is live on a
+terminal and a few plain lines otherwise (:mod:`baselines.progress`); ``--no-progress`` drops it,
+``--quiet`` prints nothing but errors.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
+
+from baselines.cliargs import nonnegative_int, out_dir_problem, positive_int
 
 TERM_NAMES = ("path", "height", "curve", "threat", "collision")
 
@@ -24,13 +34,22 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                               description=__doc__.splitlines()[0])
     p.add_argument("--scenario", default="paper-single", help="built-in name or TOML path (default paper-single)")
     p.add_argument("--algorithm", default="sdscho", help="optimizer name (see optimizers.available()) or 'straight'")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--pop-size", type=int, default=30, help="population size (default 30)")
-    p.add_argument("--iterations", type=int, default=300, help="optimizer iterations (default 300)")
-    p.add_argument("--max-evals", type=int, default=None,
+    p.add_argument("--seed", type=nonnegative_int, default=0, help="random seed, an integer >= 0 (default 0)")
+    p.add_argument("--pop-size", type=positive_int, default=30, help="population size (default 30)")
+    p.add_argument("--iterations", type=positive_int, default=300, help="optimizer iterations (default 300)")
+    p.add_argument("--max-evals", type=positive_int, default=None,
                    help="hard budget of cost evaluations (default: pop-size x iterations, as the algorithm spends)")
     p.add_argument("--out", default="out/plan", help="output directory (default out/plan)")
+    p.add_argument("--animate", action="store_true",
+                   help="also write fleet.gif: the fleet flying its paths on the shared clock (top view)")
+    p.add_argument("--fps", type=positive_int, default=10,
+                   help="frames per second of fleet.gif, one of 1, 2, 4, 5, 10, 20, 25, 50 (default 10)")
+    p.add_argument("--gif-seconds", type=float, default=10.0,
+                   help="length of the flight in fleet.gif, in seconds (default 10)")
+    p.add_argument("--html", action="store_true",
+                   help="also write plan.html: an interactive 3-D view (self-contained; needs uavplan[viz])")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors (implies --no-progress)")
     p.set_defaults(func=run)
     return p
 
@@ -66,35 +85,71 @@ def _finite(obj):
     return obj
 
 
-def _validate(args) -> None:
-    for name in ("pop_size", "iterations"):
-        v = getattr(args, name)
-        if v < 1:
-            raise SystemExit(f"uavplan plan: --{name.replace('_', '-')} must be >= 1, got {v}")
-    if getattr(args, "max_evals", None) is not None and args.max_evals < 1:
-        raise SystemExit(f"uavplan plan: --max-evals must be >= 1, got {args.max_evals}")
+def _usage(message: str) -> SystemExit:
+    """A user mistake: ``uavplan`` prints the one line and exits with status 2."""
+    return SystemExit(f"uavplan plan: error: {message}")
 
 
-def run(args) -> int:
+def _prepare(args):
+    """Check every argument before any work: -> (scenario, problem). Raises SystemExit(one line)."""
     import uavplan_env as ue
-    from uavplan_env import render
-    from uavplan_env.calibration import reference_paths
+    from uavplan_env.render import GIF_FPS
 
-    _validate(args)
+    for name in ("seed", "pop_size", "iterations", "max_evals", "fps"):   # argparse types check these for the CLI
+        v, low = getattr(args, name, None), 0 if name == "seed" else 1
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < low):
+            raise _usage(f"argument --{name.replace('_', '-')}: must be an integer >= {low}, got {v!r}")
+    if args.animate:
+        if args.fps not in GIF_FPS:
+            raise _usage(f"argument --fps: got {args.fps}; allowed: one of {', '.join(map(str, GIF_FPS))} "
+                         "(a GIF frame delay is a whole number of 1/100 s)")
+        if not (np.isfinite(args.gif_seconds) and args.gif_seconds > 0):
+            raise _usage(f"argument --gif-seconds: got {args.gif_seconds}; allowed: a finite number > 0")
+    if args.html:
+        try:
+            import plotly  # noqa: F401
+        except ModuleNotFoundError:
+            raise _usage("argument --html: needs plotly, an optional dependency; allowed: pip install 'uavplan[viz]', "
+                         "or drop --html") from None
+    problem = out_dir_problem(args.out)
+    if problem:
+        raise _usage(f"argument --out: {problem}")
     try:
         sc = ue.load_scenario(args.scenario)
     except ue.ScenarioError as exc:
-        raise SystemExit(f"uavplan plan: {exc}") from None
-    problem = ue.PlanningProblem(sc)
+        raise _usage(f"argument --scenario: {exc}") from None
+    prob = ue.PlanningProblem(sc)
+    if args.algorithm != "straight":
+        import optimizers
+
+        if args.algorithm not in optimizers.available():
+            raise _usage(f"argument --algorithm: {args.algorithm!r} is unknown; allowed: "
+                         f"{', '.join(optimizers.available())}, straight")
+        try:   # the optimizer checks its own settings (population, budget, seed) without evaluating anything
+            optimizers.create(args.algorithm, prob.lower, prob.upper, pop_size=args.pop_size, max_iter=args.iterations,
+                              seed=args.seed, max_evals=args.max_evals)
+        except (TypeError, ValueError) as exc:
+            raise _usage(f"--algorithm {args.algorithm}: {exc}") from None
+    return sc, prob
+
+
+def run(args) -> int:
+    from baselines.progress import progress_bar
+    from uavplan_env import render
+    from uavplan_env.calibration import reference_paths
+
+    sc, problem = _prepare(args)
+    say = (lambda *a, **k: None) if args.quiet else print
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
     refs = reference_paths(sc)
     ref_res = problem.cost(np.stack(list(refs.values())))
-    print(f"scenario {sc.name}: {sc.n_uav} UAV(s), {sc.n_waypoints} waypoints, dim {problem.dim}")
-    print("calibration (straight start-goal path and hand-made detours):")
-    print(_table([(k, ref_res, i) for i, k in enumerate(refs)], sc.weights))
-    print()
+    say(f"scenario {sc.name}: {sc.n_uav} UAV(s), {sc.n_waypoints} waypoints, dim {problem.dim}")
+    say("calibration (straight start-goal path and hand-made detours):")
+    say(_table([(k, ref_res, i) for i, k in enumerate(refs)], sc.weights))
+    say()
+    sys.stdout.flush()      # the tables before the progress lines on stderr, also when both go to one pipe
 
     history: list[float] = []
     t0 = time.perf_counter()
@@ -104,28 +159,20 @@ def run(args) -> int:
     else:
         import optimizers
 
-        if args.algorithm not in optimizers.available():
-            raise SystemExit(f"uavplan plan: --algorithm {args.algorithm!r} is unknown; allowed: "
-                             f"{', '.join(optimizers.available())}, straight")
-        bar = None
-        if not args.no_progress:
-            from tqdm import tqdm
-
-            bar = tqdm(total=args.iterations, desc=f"{args.algorithm} on {sc.name}", unit="it", leave=False)
+        bar = progress_bar(args.iterations, f"{args.algorithm} on {sc.name}", unit="it",
+                           enabled=not (args.no_progress or args.quiet))
 
         def callback(opt):
             history.append(float(opt.best_f))
-            if bar is not None:
-                bar.update(opt.nit - bar.n)
-                bar.set_postfix(best=f"{opt.best_f:.1f}", nfev=opt.nfev)
+            bar.update(opt.nit - bar.n)
+            bar.set_postfix(best=f"{opt.best_f:.1f}", nfev=opt.nfev)
 
         try:
             res = optimizers.minimize(problem.objective, problem.lower, problem.upper, algorithm=args.algorithm,
                                       pop_size=args.pop_size, max_iter=args.iterations, seed=args.seed,
-                                      max_evals=getattr(args, "max_evals", None), callback=callback)
+                                      max_evals=args.max_evals, callback=callback)
         finally:
-            if bar is not None:
-                bar.close()
+            bar.close()
         W = problem.decode(res.x)[0]
         nfev, nit = int(res.nfev), int(res.nit)
         if len(res.history):
@@ -141,7 +188,7 @@ def run(args) -> int:
         "iterations": nit,
         "evaluations": nfev,
         "budget": {"pop_size": args.pop_size, "iterations": args.iterations,
-                   "max_evals": getattr(args, "max_evals", None), "evaluations_used": nfev},
+                   "max_evals": args.max_evals, "evaluations_used": nfev},
         "seconds": round(seconds, 3),
         "total_cost": float(final.total[0]),
         **{k: float(final.terms[k][0]) for k in TERM_NAMES},
@@ -169,12 +216,23 @@ def run(args) -> int:
     labels = ["straight", args.algorithm] if args.algorithm != "straight" else ["straight"]
     render.save_png(sc, out / "path.png", paths, labels=labels, title=title)
     render.save_png(sc, out / "top.png", paths, labels=labels, title=title, view="top")
+    written = [out / "result.json", out / "path.png", out / "top.png"]
+    if args.animate:
+        anim = render.animate_fleet(sc, W, out / "fleet.gif", fps=args.fps, seconds=args.gif_seconds, title=title)
+        written.append(anim.path)
+    if args.html:
+        from uavplan_env.render_html import save_html
 
-    print(f"{args.algorithm}: {nit} iterations, {nfev} evaluations, {seconds:.2f} s")
+        written.append(save_html(sc, out / "plan.html", paths, labels=labels, title=title))
+
+    say(f"{args.algorithm}: {nit} iterations, {nfev} evaluations, {seconds:.2f} s")
     rows = [("straight", ref_res, 0), (args.algorithm, final, 0)] if args.algorithm != "straight" else [("straight", final, 0)]
-    print(_table(rows, sc.weights))
+    say(_table(rows, sc.weights))
     if sc.n_uav > 1:
         per = ", ".join(f"UAV {u + 1}: {final.per_uav_total[0, u]:.1f}" for u in range(sc.n_uav))
-        print(f"per UAV: {per}; average {final.per_uav_total[0].mean():.1f}")
-    print(f"wrote {out / 'result.json'}, {out / 'path.png'}, {out / 'top.png'}")
+        say(f"per UAV: {per}; average {final.per_uav_total[0].mean():.1f}")
+    if args.animate:
+        say(f"fleet.gif: {anim.frames} frames at {anim.fps} fps = {anim.frames / anim.fps:.1f} s for a flight of "
+            f"{anim.flight_time:.1f} time units ({anim.time_scale:.3g} per second)")
+    say(f"wrote {', '.join(str(p) for p in written)}")
     return 0

@@ -104,3 +104,93 @@ def test_max_separation_is_a_necessary_bound():
     # the limit is necessary, not sufficient: a separation well inside it still draws
     sc = ue.random_scenario(3, "easy", 3, safe_separation=20.0)
     assert sc.safe_separation == 20.0
+
+
+# ---------------------------------------------------------------------- the CLI: one line, exit code 2
+
+
+def _cli(capsys, *argv):
+    """Run ``uavplan ARGV`` in-process -> (exit code, stdout, stderr)."""
+    from baselines.cli import main
+
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:          # argparse's own exit (its message is already on stderr)
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def _assert_usage_error(code, out, err, argument, allowed):
+    assert code == 2, (code, err)
+    assert "Traceback" not in err + out
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err                         # one line, no usage block
+    assert argument in lines[0] and allowed in lines[0], lines[0]
+    assert out == ""                                    # rejected before any work (no calibration table)
+
+
+@pytest.mark.parametrize("argv, argument, allowed", [
+    (["--seed", "-1"], "--seed", "integer >= 0"),
+    (["--max-evals", "True"], "--max-evals", "integer >= 1"),
+    (["--pop-size", "0"], "--pop-size", "integer >= 1"),
+    (["--iterations", "2.5"], "--iterations", "integer >= 1"),
+    (["--algorithm", "nope"], "--algorithm", "allowed: sdscho"),
+    (["--scenario", "nowhere"], "--scenario", "allowed: one of"),
+    (["--out", "/dev/null"], "--out", "exists and is not a directory"),
+    (["--out", "/proc/forbidden"], "--out", "cannot be created"),
+    (["--animate", "--fps", "3"], "--fps", "allowed: one of 1, 2, 4, 5, 10"),
+    (["--animate", "--gif-seconds", "nan"], "--gif-seconds", "finite number > 0"),
+])
+def test_plan_bad_arguments_one_line_exit_2(capsys, tmp_path, argv, argument, allowed):
+    if "--out" not in argv:
+        argv = [*argv, "--out", str(tmp_path / "o")]
+    _assert_usage_error(*_cli(capsys, "plan", "--no-progress", *argv), argument, allowed)
+    assert not (tmp_path / "o").exists()
+
+
+def test_plan_out_naming_an_existing_file(capsys, tmp_path):
+    f = tmp_path / "result.txt"
+    f.write_text("keep me")
+    _assert_usage_error(*_cli(capsys, "plan", "--out", str(f)), "--out", "exists and is not a directory")
+    assert f.read_text() == "keep me"
+
+
+def test_scenario_file_errors_reach_the_cli_as_one_line(capsys, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_bytes(b"\xff")
+    _assert_usage_error(*_cli(capsys, "plan", "--scenario", str(bad), "--out", str(tmp_path / "o")),
+                        "--scenario", "UTF-8")
+
+
+@pytest.mark.parametrize("argv, argument, allowed", [
+    (["bench", "functions", "--seed", "-1"], "--seed", "integer >= 0"),
+    (["bench", "functions", "--runs", "True"], "--runs", "integer >= 1"),
+    (["bench", "functions", "--out", "/proc/forbidden"], "--out", "cannot be created"),
+    (["bench", "single", "--out", "/dev/null"], "--out", "exists and is not a directory"),
+    (["bench", "functions", "--algorithms", "nope", "--out", "{tmp}"], "algorithm", "valid: sdscho"),
+    (["train", "--algo", "ppo", "--seed", "-1", "--out", "{tmp}"], "--seed", "integer >= 0"),
+    (["train", "--algo", "ppo", "--out", "/dev/null"], "--out", "exists and is not a directory"),
+    (["evaluate", "--model", "{tmp}", "--seed", "-2"], "--seed", "integer >= 0"),
+])
+def test_other_commands_bad_arguments_one_line_exit_2(capsys, tmp_path, argv, argument, allowed):
+    argv = [a.replace("{tmp}", str(tmp_path / "o")) for a in argv]
+    _assert_usage_error(*_cli(capsys, *argv), argument, allowed)
+
+
+def test_late_user_mistakes_are_one_line_too(capsys, tmp_path):
+    # a command's own SystemExit("uavplan ...: ...") becomes one stderr line and exit code 2
+    code, out, err = _cli(capsys, "evaluate", "--model", str(tmp_path / "nothing"))
+    assert code == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert "run.json" in err
+
+
+def test_uavplan_executable_prints_no_traceback(tmp_path):
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "baselines.cli", "plan", "--seed", "-1", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip() == ("uavplan plan: error: argument --seed: must be an integer >= 0, got -1 "
+                                   "(see 'uavplan plan --help')")

@@ -58,14 +58,17 @@ def test_three_uav_scenario_from_toml(tmp_path, capsys):
 
 
 def test_bad_arguments(tmp_path):
-    with pytest.raises(SystemExit, match="unknown"):
-        plan.run(_args(tmp_path, "--algorithm", "nope"))
-    with pytest.raises(SystemExit, match="neither a built-in name"):
-        plan.run(_args(tmp_path, "--scenario", "nowhere"))
-    with pytest.raises(SystemExit, match="--pop-size must be >= 1"):
-        plan.run(_args(tmp_path, "--pop-size", "0"))
-    with pytest.raises(SystemExit, match="--max-evals must be >= 1"):
-        plan.run(_args(tmp_path, "--max-evals", "0"))
+    # plan.run checks before any work; each mistake is one SystemExit line naming the argument
+    with pytest.raises(SystemExit, match="argument --algorithm: 'nope' is unknown"):
+        plan.run(_args(tmp_path / "a", "--algorithm", "nope"))
+    with pytest.raises(SystemExit, match="argument --scenario: .*neither a built-in name"):
+        plan.run(_args(tmp_path / "s", "--scenario", "nowhere"))
+    assert not (tmp_path / "a").exists() and not (tmp_path / "s").exists()     # nothing was written
+    # argparse types refuse bad integers while parsing (exit status 2)
+    for flag in ("--pop-size", "--iterations", "--max-evals"):
+        with pytest.raises(SystemExit) as info:
+            _args(tmp_path, flag, "0")
+        assert info.value.code == 2
 
 
 def test_max_evals_budget_is_exact_and_recorded(tmp_path):
@@ -98,3 +101,56 @@ def test_strict_mode_writes_valid_json(tmp_path):
     assert "Infinity" not in text
     res = json.loads(text)
     assert res["total_cost"] is None and res["feasible"] is False
+
+
+def test_piped_output_is_short_for_a_300_iteration_run(tmp_path):
+    # `uavplan plan ... | cat`: stdout and stderr are pipes, so the bar prints a few plain lines
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "baselines.cli", "plan", "--algorithm", "pso", "--pop-size", "10",
+                           "--iterations", "300", "--seed", "0", "--out", str(tmp_path)],
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout
+    lines = proc.stdout.splitlines()               # splits on "\r" too: a redrawn bar would count per redraw
+    assert len(lines) < 30, proc.stdout
+    assert "\r" not in proc.stdout
+    progress = [ln for ln in lines if ln.startswith("pso on paper-single:")]
+    assert [ln.split(":")[1].split()[0] for ln in progress] == ["75/300", "150/300", "225/300", "300/300"]
+    assert json.loads((tmp_path / "result.json").read_text())["iterations"] == 300
+
+
+def test_quiet_prints_nothing(tmp_path, capsys):
+    assert plan.run(_args(tmp_path, "--algorithm", "straight", "--quiet")) == 0
+    out, err = capsys.readouterr()
+    assert out == "" and err == ""
+    assert (tmp_path / "result.json").exists()
+
+
+def test_progress_bar_follows_the_terminal(monkeypatch):
+    import io
+
+    from tqdm import tqdm
+
+    from baselines.progress import LineProgress, progress_bar
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    live = progress_bar(10, "x", file=Terminal())
+    assert isinstance(live, tqdm) and not live.disable
+    live.close()
+    off = progress_bar(10, "x", enabled=False, file=Terminal())
+    assert isinstance(off, tqdm) and off.disable
+    off.close()
+    log = io.StringIO()
+    lines = progress_bar(10, "run", unit="step", file=log)
+    assert isinstance(lines, LineProgress)
+    for _ in range(7):
+        lines.update(1)
+    lines.set_postfix(best=1.5)
+    lines.close()                                     # stopped at 7 of 10: the last state once more
+    text = log.getvalue().splitlines()
+    assert [t.split(",")[0] for t in text] == ["run: 3/10 step (30%)", "run: 5/10 step (50%)", "run: 7/10 step (70%)"]
+    assert text[-1].endswith("best 1.5")

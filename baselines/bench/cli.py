@@ -11,6 +11,7 @@ import argparse
 import importlib
 
 from baselines.bench.backends import BACKENDS, default_workers
+from baselines.cliargs import nonnegative_int, positive_int  # re-exported: benchmark modules use them
 
 # name -> module implementing the plug-in interface of baselines.bench
 BENCHMARKS: dict[str, str] = {
@@ -21,27 +22,7 @@ BENCHMARKS: dict[str, str] = {
     "versus": "baselines.bench.versus",
 }
 
-__all__ = ["BENCHMARKS", "add_parser", "add_common_arguments", "positive_int"]
-
-
-def _int_at_least(text: str, low: int) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer >= {low}, got {text!r}") from None
-    if value < low:
-        raise argparse.ArgumentTypeError(f"must be an integer >= {low}, got {value}")
-    return value
-
-
-def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1."""
-    return _int_at_least(text, 1)
-
-
-def nonnegative_int(text: str) -> int:
-    """argparse type: an integer >= 0."""
-    return _int_at_least(text, 0)
+__all__ = ["BENCHMARKS", "add_common_arguments", "add_parser", "nonnegative_int", "positive_int"]
 
 
 def add_common_arguments(p: argparse.ArgumentParser, name: str) -> None:
@@ -56,7 +37,8 @@ def add_common_arguments(p: argparse.ArgumentParser, name: str) -> None:
     g.add_argument("--out", default=f"out/bench/{name}", help=f"output directory (default out/bench/{name})")
     g.add_argument("--resume", action="store_true",
                    help="continue the sweep already in --out (same command); finished runs are kept")
-    g.add_argument("--quiet", action="store_true", help="no progress bar or messages")
+    g.add_argument("--quiet", "--no-progress", dest="quiet", action="store_true",
+                   help="no progress bar or messages (--no-progress: the same, the name other commands use)")
     g.add_argument("--no-figures", action="store_true", help="write summary.md without the PNG figures")
     e = p.add_argument_group("execution")
     e.add_argument("--workers", type=positive_int, default=default_workers(),
