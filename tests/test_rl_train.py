@@ -40,8 +40,9 @@ def test_every_yaml_entry_builds_its_model_with_gamma_one(algo, env_id):
 
 def test_load_merge_and_split(tmp_path):
     hp = zoo.load_hyperparams("ppo", "uavplan/UAVPath-v0", {"policy_kwargs": {"net_arch": [7]}, "n_steps": 8})
-    assert hp["n_steps"] == 8 and hp["policy_kwargs"] == {"net_arch": [7], "activation_fn": "tanh"}
-    special, kwargs = zoo.split_hyperparams({**hp, "learning_rate": "lin_2e-3"})
+    assert hp["n_steps"] == 8 and hp["policy_kwargs"] == {"net_arch": [7]}
+    special, kwargs = zoo.split_hyperparams({**hp, "learning_rate": "lin_2e-3",
+                                             "policy_kwargs": {"activation_fn": "tanh"}})
     assert set(special) == {"n_timesteps", "n_envs", "policy", "normalize"}
     assert kwargs["learning_rate"](0.25) == pytest.approx(5e-4)  # SB3 passes progress_remaining 1 -> 0
     from torch import nn

@@ -1,4 +1,8 @@
-# PPO hyperparameters, rl-zoo3 style: one entry per env id (see baselines/rl/zoo.py for the keys).
+# PPO hyperparameters in rl-zoo3's format: one entry per env id (see baselines/rl/zoo.py for the keys).
+# The single-UAV entries run in rl-zoo3 as they are:
+#   python -m rl_zoo3.train --algo ppo --env uavplan/UAVPath-v0 --gym-packages uavplan_env \
+#       --conf-file baselines/hyperparams/ppo.yml
+# (activation_fn is left out: SB3's MlpPolicy default, Tanh, is what we use).
 # gamma = 1 everywhere: the undiscounted return of every uavplan env equals -(path cost).
 # normalize: VecNormalize on observations and rewards (costs span ~1e2 feasible to ~1e4+ with
 # penalties); Monitor sits inside it, so logged returns stay raw (= -cost).
@@ -18,7 +22,6 @@ uavplan/UAVPath-v0:            # sequential: one step per waypoint
   normalize: true
   policy_kwargs:
     net_arch: [64, 64]
-    activation_fn: tanh
 
 uavplan/UAVPathOneShot-v0:     # one step = one whole path = one cost evaluation (a contextual bandit)
   n_timesteps: 100000
@@ -35,8 +38,10 @@ uavplan/UAVPathOneShot-v0:     # one step = one whole path = one cost evaluation
   normalize: true
   policy_kwargs:
     net_arch: [64, 64]
-    activation_fn: tanh
 
+# ---- ours, NOT runnable by rl-zoo3: the fleet ids are PettingZoo ids (gym.make cannot build
+# them). `uavplan train --algo ppo --env uavplan/MultiUAVPath-v0` reads these entries and trains
+# one policy shared by the UAVs through SuperSuit (n_envs = fleet copies).
 uavplan/MultiUAVPath-v0:       # three-UAV PettingZoo fleet, shared policy via SuperSuit; n_envs = fleet copies
   n_timesteps: 300000
   n_envs: 2
@@ -52,7 +57,6 @@ uavplan/MultiUAVPath-v0:       # three-UAV PettingZoo fleet, shared policy via S
   normalize: true
   policy_kwargs:
     net_arch: [64, 64]
-    activation_fn: tanh
 
 uavplan/MultiUAVPathOneShot-v0:  # three-UAV fleet, one step: each UAV sends its whole waypoint block; shared policy
   n_timesteps: 100000
@@ -69,4 +73,3 @@ uavplan/MultiUAVPathOneShot-v0:  # three-UAV fleet, one step: each UAV sends its
   normalize: true
   policy_kwargs:
     net_arch: [64, 64]
-    activation_fn: tanh

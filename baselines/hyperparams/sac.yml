@@ -1,4 +1,4 @@
-# SAC hyperparameters, rl-zoo3 style (see baselines/rl/zoo.py). gamma = 1: return = -cost.
+# SAC hyperparameters, in rl-zoo3's format (see baselines/rl/zoo.py); rl-zoo3 runs them as they are. gamma = 1: return = -cost.
 # learning_starts is small because versus budgets are a few thousand evaluations.
 
 uavplan/UAVPath-v0:

@@ -1,4 +1,4 @@
-# TD3 hyperparameters, rl-zoo3 style (see baselines/rl/zoo.py). gamma = 1: return = -cost.
+# TD3 hyperparameters, in rl-zoo3's format (see baselines/rl/zoo.py); rl-zoo3 runs them as they are. gamma = 1: return = -cost.
 
 uavplan/UAVPath-v0:
   n_timesteps: 50000

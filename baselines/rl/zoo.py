@@ -1,23 +1,31 @@
-"""Hyperparameters in rl-zoo3 style: ``baselines/hyperparams/<algo>.yml``, one entry per env id.
+"""Hyperparameters in rl-zoo3's format: ``baselines/hyperparams/<algo>.yml``, one entry per env id.
 
-An entry looks like rl-zoo3's::
+The files run in rl-zoo3 as they are (``tests/test_rl_zoo.py``)::
+
+    python -m rl_zoo3.train --algo ppo --env uavplan/UAVPath-v0 --gym-packages uavplan_env \
+        --conf-file baselines/hyperparams/ppo.yml
+
+An entry::
 
     uavplan/UAVPathOneShot-v0:
       n_timesteps: 100000        # default --timesteps
-      n_envs: 4                  # DummyVecEnv copies
+      n_envs: 4                  # DummyVecEnv copies (fleet: fleet copies)
       policy: MlpPolicy
       gamma: 1.0                 # undiscounted: the return equals -cost
       learning_rate: lin_3e-4    # "lin_X": linear decay from X to 0 (rl-zoo3 convention)
-      policy_kwargs:             # a YAML mapping (rl-zoo3 uses a Python string; we do not eval)
+      normalize: true            # VecNormalize (true, false or a mapping of its kwargs)
+      policy_kwargs:             # a YAML mapping (rl-zoo3 passes a mapping through unchanged)
         net_arch: [64, 64]
-        activation_fn: tanh      # torch.nn name, case-insensitive: tanh, relu, elu, leaky_relu, gelu, silu
       noise_type: normal         # SAC/TD3 only: normal | ornstein-uhlenbeck
       noise_std: 0.1
 
-``n_timesteps``, ``n_envs``, ``policy``, ``normalize`` (VecNormalize: true, false or a mapping of its
-kwargs), ``noise_type`` and ``noise_std`` are read by the trainer;
-every other key goes to the algorithm's constructor unchanged. The files are package data
-(versioned with the code), so a result names the exact settings it was produced with.
+``n_timesteps``, ``n_envs``, ``policy``, ``normalize``, ``noise_type`` and ``noise_std`` are read by
+the trainer; every other key goes to the algorithm's constructor unchanged. The files name no
+classes (rl-zoo3 would need ``activation_fn`` as a class, not a string): they keep SB3's defaults
+there. Our own loader also accepts ``activation_fn`` as a torch.nn name (``tanh``, ``relu``, ...)
+in ``--hyperparams`` overrides and in files of your own. The fleet entries (PettingZoo ids) are
+ours: rl-zoo3 cannot build those ids. The files are package data (versioned with the code), so a
+result names the exact settings it was produced with.
 """
 
 from __future__ import annotations
