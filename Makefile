@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 # torch==2.13.0 is pinned in the `rl` extra: a plain `torch` would pull a multi-GB CUDA build.
 EXTRAS ?= rl,ray,dev,viz
 
-.PHONY: demo test test-slow venv bench-cost bench-optimizers bench-env clean
+.PHONY: demo test test-slow venv bench-cost bench-optimizers bench-env figures clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -28,6 +28,11 @@ test: $(STAMP)
 
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow
+
+## The README's pictures in docs/figures: make demo's plan, the three-UAV fleet (and its GIF), a
+## convergence and a box plot of the sweep in docs/data/single
+figures: $(STAMP)
+	$(BIN)/python scripts/make_figures.py
 
 bench-cost: $(STAMP)
 	$(BIN)/python scripts/bench_cost.py

@@ -26,7 +26,8 @@ import numpy as np
 
 from baselines.cliargs import nonnegative_int, out_dir_problem, positive_int
 
-TERM_NAMES = ("path", "height", "curve", "threat", "collision")
+# the paper's symbol of each cost term (uavplan_env.TERMS), for the printed tables
+SYMBOL = {"path": "J_path", "height": "J_height", "curve": "J_curve", "threat": "J_o", "collision": "J_m"}
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -61,14 +62,16 @@ def _fmt(v: float) -> str:
 
 
 def _table(rows, weights) -> str:
+    from uavplan_env import TERMS
+
     w1, w2, w3 = weights
-    head = f"{'path':<34} {'total':>10} {'J_path':>10} {'J_height':>10} {'J_curve':>10} {'J_o':>10} {'J_m':>10}  verdict"
+    names = [SYMBOL.get(k, k) for k in TERMS]
+    head = f"{'path':<34} {'total':>10} " + " ".join(f"{n:>10}" for n in names) + "  verdict"
     lines = [head, "-" * len(head)]
     for name, res, i in rows:
-        t = {k: float(res.terms[k][i]) for k in TERM_NAMES}
         verdict = "feasible" if res.feasible[i] else f"infeasible: {res.reason[i]}"
-        lines.append(f"{name[:34]:<34} {_fmt(float(res.total[i]))} {_fmt(t['path'])} {_fmt(t['height'])} "
-                     f"{_fmt(t['curve'])} {_fmt(t['threat'])} {_fmt(t['collision'])}  {verdict}")
+        lines.append(f"{name[:34]:<34} {_fmt(float(res.total[i]))} "
+                     + " ".join(_fmt(float(res.terms[k][i])) for k in TERMS) + f"  {verdict}")
     lines.append(f"(total = {w1}*J_path + {w2}*J_height + {w3}*J_curve + J_o + J_m; penalties sit inside the "
                  "term they belong to)")
     return "\n".join(lines)
@@ -135,6 +138,7 @@ def _prepare(args):
 
 def run(args) -> int:
     from baselines.progress import progress_bar
+    from uavplan_env import TERMS
     from uavplan_env import render
     from uavplan_env.calibration import reference_paths
 
@@ -191,20 +195,22 @@ def run(args) -> int:
                    "max_evals": args.max_evals, "evaluations_used": nfev},
         "seconds": round(seconds, 3),
         "total_cost": float(final.total[0]),
-        **{k: float(final.terms[k][0]) for k in TERM_NAMES},
+        **{k: float(final.terms[k][0]) for k in TERMS},
         "feasible": bool(final.feasible[0]),
         "reason": str(final.reason[0]),
         "weights": list(sc.weights),
         "per_uav": [
             {"total": float(final.per_uav_total[0, u]),
-             **{k: float(final.per_uav_terms[k][0, u]) for k in TERM_NAMES},
-             "feasible": bool(final.per_uav_feasible[0, u]), "reason": str(final.per_uav_reason[0, u])}
+             **{k: float(final.per_uav_terms[k][0, u]) for k in TERMS},
+             "feasible": bool(final.per_uav_feasible[0, u]), "reason": str(final.per_uav_reason[0, u]),
+             "path_length": float(final.path_length[0, u]), "max_turn_deg": float(final.max_turn_deg[0, u]),
+             "max_climb_deg": float(final.max_climb_deg[0, u])}
             for u in range(sc.n_uav)
         ],
         "waypoints": W.tolist(),
         "history": history,
         "calibration": [
-            {"name": k, "total": float(ref_res.total[i]), **{t: float(ref_res.terms[t][i]) for t in TERM_NAMES},
+            {"name": k, "total": float(ref_res.total[i]), **{t: float(ref_res.terms[t][i]) for t in TERMS},
              "feasible": bool(ref_res.feasible[i]), "reason": str(ref_res.reason[i])}
             for i, k in enumerate(refs)
         ],

@@ -154,3 +154,35 @@ def test_progress_bar_follows_the_terminal(monkeypatch):
     text = log.getvalue().splitlines()
     assert [t.split(",")[0] for t in text] == ["run: 3/10 step (30%)", "run: 5/10 step (50%)", "run: 7/10 step (70%)"]
     assert text[-1].endswith("best 1.5")
+
+
+def test_animate_and_html_outputs(tmp_path, capsys):
+    pytest.importorskip("plotly")
+    from PIL import Image
+
+    assert plan.run(_args(tmp_path, "--algorithm", "straight", "--scenario", "paper-three", "--animate", "--fps", "5",
+                          "--gif-seconds", "1", "--html")) == 0
+    out = capsys.readouterr().out
+    with Image.open(tmp_path / "fleet.gif") as gif:
+        assert gif.n_frames == 5 * 1 + 1                   # ceil(T * fps / (T / 1 s)) + 1
+    assert "fleet.gif: 6 frames at 5 fps" in out
+    html = (tmp_path / "plan.html").read_text()
+    assert 'class="plotly-graph-div"' in html and "straight: UAV 3" in html
+
+
+def test_make_figures_writes_every_picture_with_make_demo_settings(tmp_path):
+    import importlib.util
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    spec = importlib.util.spec_from_file_location("make_figures", root / "scripts" / "make_figures.py")
+    mf = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mf)
+    demo = re.search(r"^demo:.*\n\t(.*)$", (root / "Makefile").read_text(), re.M).group(1)
+    assert "uavplan plan " + " ".join(mf.DEMO) + " " in demo          # the README's pictures are make demo's
+    assert mf.main(["--out", str(tmp_path), "--iterations", "2"]) == 0
+    for name in ("demo-3d.png", "demo-top.png", "fleet-3d.png", "fleet-top.png", "convergence-paper-single.png",
+                 "box-paper-single.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+    assert (tmp_path / "fleet.gif").read_bytes()[:6] == b"GIF89a"
