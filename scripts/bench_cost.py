@@ -1,4 +1,4 @@
-"""Speed of the batched path cost against a naive per-path loop, measured in the same run.
+"""Speed of the batched path cost against its references, measured in the same run.
 
 For ``paper-single`` (paths/s) and ``paper-three`` (fleets/s, collision term included), as
 shipped (10 waypoints, 100 samples), on populations of 1000 random decision vectors:
@@ -6,26 +6,38 @@ shipped (10 waypoints, 100 samples), on populations of 1000 random decision vect
 * ``PathCost`` default backend (the fused numba kernel when numba is installed), with all
   numba threads and with one thread;
 * ``PathCost(backend="numpy")``: the batched numpy reference;
-* naive peer: a Python loop over fleets, each smoothed by ``scipy.interpolate.BSpline`` per UAV
-  and then scored by the same cost terms on that one fleet.
+* naive peer: a Python loop over fleets, each UAV's spline evaluated by
+  ``scipy.interpolate.BSpline`` at the dense parameters, resampled along its length with
+  ``numpy.interp``, and scored by the same cost terms on that one fleet;
+* ``--against REV``: the ``uavplan_env`` of git revision REV (e.g. the model before the
+  flight-model change), run in a subprocess on the same decision vectors (1 thread and all).
 
+Then a scaling table: microseconds per fleet against the number of UAVs (1-16, on a procedural
+map), of waypoints (5-40) and of samples (50-400), one varied at a time from (3 UAVs, 10, 100).
 The naive loop's costs are checked against the batched ones before timing. Usage::
 
-    .venv/bin/python scripts/bench_cost.py [--pop 1000] [--seconds 2]
+    .venv/bin/python scripts/bench_cost.py [--pop 1000] [--seconds 2] [--against REV] [--no-scaling]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import BSpline
 
 import uavplan_env as ue
 from uavplan_env import spline
-from uavplan_env.cost import _raw_numpy
+from uavplan_env.cost import raw_from_samples
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def rate(fn, n_items: int, seconds: float) -> tuple[float, float]:
@@ -43,15 +55,85 @@ def rate(fn, n_items: int, seconds: float) -> tuple[float, float]:
 
 
 def naive_costs(cost: ue.PathCost, W: np.ndarray) -> np.ndarray:
-    """Per-fleet loop: scipy BSpline per UAV, then the cost terms of that single fleet."""
+    """Per-fleet loop: scipy BSpline and numpy.interp per UAV, then the cost terms of that fleet."""
+    cs = cost.compiled
     t = spline.knots(cost.n_control)
-    u = np.linspace(0.0, 1.0, cost.n_samples)
+    u = np.linspace(0.0, 1.0, cs.dense_first.shape[0])
     out = np.empty(W.shape[0])
     for i in range(W.shape[0]):
         C = cost.control_points(W[i])                                   # (1, n_uav, n_c, 3)
-        S = np.stack([BSpline(t, C[0, k], 3)(u) for k in range(cost.n_uav)])[None]
-        out[i] = cost._assemble(_raw_numpy(cost, S, C), None).total[0]
+        S = np.empty((1, cost.n_uav, cost.n_samples, 3))
+        for k in range(cost.n_uav):
+            D = BSpline(t, C[0, k], 3)(u)
+            cum = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(D, axis=0), axis=1))]
+            s = np.linspace(0.0, cum[-1], cost.n_samples)
+            S[0, k] = np.stack([np.interp(s, cum, D[:, a]) for a in range(3)], axis=1)
+        out[i] = cost._assemble(raw_from_samples(cs, S), None).total[0]
     return out
+
+
+# the timing loop run under another revision's uavplan_env (its API: PlanningProblem, PathCost)
+_AGAINST = r"""
+import json, sys, time
+import numpy as np
+import uavplan_env as ue
+name, pop, seconds = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
+prob = ue.PlanningProblem(ue.load_scenario(name))
+W = prob.decode(np.random.default_rng(0).uniform(prob.lower, prob.upper, (pop, prob.dim)))
+cost = ue.PathCost(prob.scenario)
+def rate():
+    cost(W)
+    reps, t0, c0 = 0, time.perf_counter(), time.process_time()
+    while True:
+        cost(W); reps += 1
+        dt = time.perf_counter() - t0
+        if dt >= seconds:
+            return reps * pop / dt, reps * pop / max(time.process_time() - c0, 1e-9)
+out = {"all": rate()}
+import numba
+n = numba.get_num_threads(); numba.set_num_threads(1); out["one"] = rate(); numba.set_num_threads(n)
+print(json.dumps(out))
+"""
+
+
+def against(rev: str, name: str, pop: int, seconds: float) -> dict[str, tuple[float, float]]:
+    """Rates of ``uavplan_env`` at git revision ``rev`` on the same vectors (a subprocess)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "uavplan_env"], check=True,
+                                 capture_output=True).stdout
+        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+        env = {**os.environ, "PYTHONPATH": tmp}
+        res = subprocess.run([sys.executable, "-c", _AGAINST, name, str(pop), str(seconds)], cwd=tmp, env=env,
+                             check=True, capture_output=True, text=True)
+    return {k: tuple(v) for k, v in json.loads(res.stdout.strip().splitlines()[-1]).items()}
+
+
+def fleet_of(n_uav: int) -> ue.Scenario:
+    """A procedural medium map with ``n_uav`` UAVs crossing it west to east, 6 units apart."""
+    base = ue.random_scenario(0, "easy")
+    ys = 50.0 + 6.0 * (np.arange(n_uav) - (n_uav - 1) / 2)
+    starts = np.stack([np.full(n_uav, 2.0), ys, np.full(n_uav, 60.0)], axis=1)
+    goals = np.stack([np.full(n_uav, 98.0), ys[::-1], np.full(n_uav, 65.0)], axis=1)
+    return base.replace(starts=starts, goals=goals, name=f"fleet-{n_uav}")
+
+
+def scaling(pop: int, seconds: float) -> None:
+    print("\nscaling: microseconds per fleet (default backend, all threads, wall clock), one setting varied "
+          "from (3 UAVs, 10 waypoints, 100 samples)")
+    print(f"{'varied':<10} {'value':>6} {'us/fleet':>10} {'us/path':>9} {'x first':>8}")
+    for label, values in (("n_uav", (1, 2, 4, 8, 16)), ("waypoints", (5, 10, 20, 40)), ("samples", (50, 100, 200, 400))):
+        first = None
+        for v in values:
+            kw = {"n_uav": 3, "n_waypoints": 10, "n_samples": 100}
+            kw[{"n_uav": "n_uav", "waypoints": "n_waypoints", "samples": "n_samples"}[label]] = v
+            sc = fleet_of(kw["n_uav"]).replace(n_waypoints=kw["n_waypoints"], n_samples=kw["n_samples"])
+            prob = ue.PlanningProblem(sc)
+            W = prob.decode(np.random.default_rng(0).uniform(prob.lower, prob.upper, (pop, prob.dim)))
+            cost = ue.PathCost(sc)
+            us = 1e6 / rate(lambda: cost(W), pop, seconds)[0]
+            first = first or us
+            print(f"{label:<10} {v:6d} {us:10.2f} {us / kw['n_uav']:9.2f} {us / first:7.2f}x")
+    print("(the separation check is pairwise: its share grows as n_uav^2; length and sample terms grow linearly)")
 
 
 def main(argv=None) -> int:
@@ -59,6 +141,9 @@ def main(argv=None) -> int:
     ap.add_argument("--pop", type=int, default=1000, help="fleets per batched call (default 1000)")
     ap.add_argument("--seconds", type=float, default=2.0, help="minimum timing per measurement")
     ap.add_argument("--naive", type=int, default=300, help="fleets in the naive loop (default 300)")
+    ap.add_argument("--against", default=None, metavar="REV",
+                    help="also time uavplan_env at git revision REV on the same vectors (e.g. the model it replaces)")
+    ap.add_argument("--no-scaling", action="store_true", help="skip the scaling table")
     args = ap.parse_args(argv)
     numba_threads = None
     if ue.cost.numba_available():
@@ -92,21 +177,33 @@ def main(argv=None) -> int:
             numba.set_num_threads(1)
             r_one = rate(lambda: fast(W), args.pop, args.seconds)
             numba.set_num_threads(numba_threads)
-        rows.append((name, unit, fast.backend, r_fast, r_one, r_numpy, r_naive, first))
+        r_old = against(args.against, name, args.pop, args.seconds) if args.against else None
+        rows.append((name, unit, fast.backend, r_fast, r_one, r_numpy, r_naive, first, r_old))
     print()
     print(f"{'scenario':<13} {'unit':<9} {'clock':<5} {'PathCost':>10} {'1 thread':>10} {'numpy':>10} {'naive':>9} "
-          f"{'x naive':>8} {'1 thr x naive':>13}")
-    for name, unit, backend, r_fast, r_one, r_numpy, r_naive, first in rows:
+          f"{'x numpy':>8} {'x naive':>8} {'1 thr x naive':>13}")
+    for name, unit, backend, r_fast, r_one, r_numpy, r_naive, first, _ in rows:
         for c, clock in enumerate(("wall", "cpu")):
             one = f"{r_one[c]:10.0f}" if r_one else f"{'-':>10}"
             ratio1 = f"{r_one[c] / r_naive[c]:12.1f}x" if r_one else f"{'-':>13}"
             print(f"{name:<13} {unit:<9} {clock:<5} {r_fast[c]:10.0f} {one} {r_numpy[c]:10.0f} {r_naive[c]:9.0f} "
-                  f"{r_fast[c] / r_naive[c]:7.1f}x {ratio1}")
-    print(f"\nfirst call (numba compile or cache load): " + ", ".join(f"{r[0]} {r[7]:.2f} s" for r in rows))
+                  f"{r_fast[c] / r_numpy[c]:7.1f}x {r_fast[c] / r_naive[c]:7.1f}x {ratio1}")
+    if args.against:
+        print(f"\nagainst uavplan_env at {args.against} (same vectors; ratio = this model / that one):")
+        print(f"{'scenario':<13} {'clock':<5} {'that, all':>10} {'this, all':>10} {'ratio':>6} {'that, 1 thr':>11} "
+              f"{'this, 1 thr':>11} {'ratio':>6}")
+        for name, unit, backend, r_fast, r_one, r_numpy, r_naive, first, r_old in rows:
+            for c, clock in enumerate(("wall", "cpu")):
+                one = r_one[c] if r_one else float("nan")
+                print(f"{name:<13} {clock:<5} {r_old['all'][c]:10.0f} {r_fast[c]:10.0f} {r_fast[c] / r_old['all'][c]:5.2f}x "
+                      f"{r_old['one'][c]:11.0f} {one:11.0f} {one / r_old['one'][c]:5.2f}x")
+    print("\nfirst call (numba compile or cache load): " + ", ".join(f"{r[0]} {r[7]:.2f} s" for r in rows))
     print("PathCost = default backend (%s, all threads); 1 thread = the same with numba.set_num_threads(1); "
-          "numpy = batched reference backend;\nnaive = per-fleet Python loop, scipy BSpline per UAV + the same terms. "
+          "numpy = batched reference backend;\nnaive = per-fleet Python loop, scipy BSpline + numpy.interp per UAV + the same terms. "
           "wall = items per wall second; cpu = items per CPU second of this process (fairer on a loaded machine, "
           "but it charges both threads)." % rows[0][2])
+    if not args.no_scaling:
+        scaling(min(args.pop, 500), args.seconds / 2)
     print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     return 0
 

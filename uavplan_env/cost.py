@@ -18,8 +18,14 @@ chords, within ``delta^2 kappa / 8`` of the spline (delta the dense spacing: far
 Terms (per UAV, "before weights"; the fleet's term is the sum over its UAVs):
 
 * ``path``   J_path: length of the sampled (flown) path, world units.
-* ``height`` J_height: variance (ddof 0) of z over the samples (ERRATA 3), i.e. the variance of
-  altitude along the path's length: a straight climb from 10 to 70 gives ``60^2 (n+1)/(12(n-1))``.
+* ``height`` J_height (ERRATA 3): the variance (ddof 0) of z over the samples, i.e. of the altitude
+  along the path's length, times ``L / L0`` (the path's length over its start-goal distance):
+  ``J_height = (1/L0) * integral of (z - z_mean)^2 ds``. For a straight path ``L = L0`` and this is
+  the plain variance (a climb from 10 to 70 gives ``60^2 (n+1)/(12(n-1))``, 306.06 for 100
+  samples). The factor is what makes the term un-gameable: a plain variance along the path is
+  diluted by flying extra length at the mean altitude (measured: optimisers then looped at
+  mid-altitude, 320 units of path for a 154-unit route); the integral is not, so extra length
+  only costs length.
 * ``curve``  J_curve (ERRATA 1): ``sum_k (1 - cos theta_k)`` over the turning angles theta_k
   between consecutive sample intervals: 0 for a straight path, growing with each turn. The flight
   limits are checked on the same intervals and their penalties are carried by this term:
@@ -173,7 +179,7 @@ class _Raw:
     """Raw per-UAV quantities computed by a backend (all (pop, n_uav) unless noted)."""
 
     length: np.ndarray
-    height: np.ndarray
+    height: np.ndarray      # variance of z over the samples (J_height before its L / L0 factor)
     curve: np.ndarray
     viol: np.ndarray        # (pop, n_uav, len(PATH_CATEGORIES)) bool, columns in PATH_CATEGORIES order
     depth: np.ndarray       # (pop, n_uav, len(PATH_CATEGORIES)) float
@@ -224,6 +230,8 @@ class PathCost:
         self.n_samples = sc.n_samples
         self.weights = sc.weights
         self.compiled = compile_scenario(sc)
+        # L0: each UAV's start-goal distance (> 0: the scenario keeps goals away from starts)
+        self._direct = np.linalg.norm(sc.goals - sc.starts, axis=1)
         self.terrain = Terrain.from_scenario(sc)
 
     # ------------------------------------------------------------------ helpers
@@ -302,7 +310,8 @@ class PathCost:
         sep_depth = np.where(pv, raw.pair_depth, 0.0)
         sep_depth = sep_depth.sum(axis=2) + sep_depth.sum(axis=1)
 
-        per = dict(zip(TERMS, (raw.length, raw.height, curve, threat, collision)))
+        height = raw.height * raw.length / self._direct       # (1/L0) * integral (z - mean)^2 ds
+        per = dict(zip(TERMS, (raw.length, height, curve, threat, collision)))
         per_total = w1 * per["path"] + w2 * per["height"] + w3 * per["curve"] + per["threat"] + per["collision"]
         terms = {k: v.sum(axis=1) for k, v in per.items()}
         total = w1 * terms["path"] + w2 * terms["height"] + w3 * terms["curve"] + terms["threat"] + terms["collision"]
@@ -402,6 +411,11 @@ def _flight_limits(S, cs: CompiledScenario):
 def raw_numpy(cs: CompiledScenario, C: np.ndarray) -> tuple[_Raw, np.ndarray]:
     """The raw per-UAV quantities of control points C (pop, n_uav, n_control, 3), and the samples."""
     S = arc_length_samples(cs, C)
+    return raw_from_samples(cs, S), S
+
+
+def raw_from_samples(cs: CompiledScenario, S: np.ndarray) -> _Raw:
+    """The raw per-UAV quantities of arc-length samples S (pop, n_uav, n_samples, 3)."""
     P, U, n, _ = S.shape
     d = np.diff(S, axis=-2)
     seglen = np.linalg.norm(d, axis=-1)
@@ -477,4 +491,4 @@ def raw_numpy(cs: CompiledScenario, C: np.ndarray) -> tuple[_Raw, np.ndarray]:
                 inside = d2 < safe * safe
                 pair_viol[:, i, j] = inside.any(axis=-1)
                 pair_depth[:, i, j] = np.where(inside, safe - np.sqrt(d2), 0.0).mean(axis=-1)
-    return _Raw(length, height, curve, viol, depth, pair_viol, pair_depth, max_climb, max_turn), S
+    return _Raw(length, height, curve, viol, depth, pair_viol, pair_depth, max_climb, max_turn)

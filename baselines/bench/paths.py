@@ -10,7 +10,8 @@ import numpy as np
 __all__ = ["render_best_paths"]
 
 
-def render_best_paths(out: Path, task: str, slug: str, runs: dict[str, list[dict[str, str]]]) -> list[str]:
+def render_best_paths(out: Path, task: str, slug: str, runs: dict[str, list[dict[str, str]]],
+                      encoding: str = "free") -> list[str]:
     """Write ``paths_<slug>_<algorithm>.png`` (3-D view) of each algorithm's best run (lowest cost).
 
     The run's best decision vector is decoded to waypoints ``(n_uav, n_waypoints, 3)`` and drawn
@@ -27,7 +28,7 @@ def render_best_paths(out: Path, task: str, slug: str, runs: dict[str, list[dict
         run = load_run(out, best["key"])
         if "x" not in run:
             continue
-        problem = scenario_task(task)
+        problem = scenario_task(task, encoding)
         waypoints = problem.decode(np.asarray(run["x"], dtype=float))[0]
         verdict = "feasible" if best.get("feasible") in ("1", "True") else f"infeasible: {best.get('reason', '')}"
         name = f"paths_{slug}_{re.sub(r'[^A-Za-z0-9_.+-]+', '_', alg)}.png"

@@ -3,7 +3,9 @@
 A task is a scenario (built-in name such as ``paper-single``, ``paper-three``, ``dense-threats``,
 ``crossing-fleet``, or a TOML path). Each run minimises ``PlanningProblem(sc).objective``: ONE
 decision vector for the whole fleet (the paper plans the three UAVs jointly), whose total cost is
-the sum of the per-UAV costs. The best vector is re-evaluated once for its terms and feasibility.
+the sum of the per-UAV costs, in the waypoint encoding ``--encoding`` (``free``: x, y, z per
+waypoint; ``corridor``: lateral offset and altitude at fixed stations of each start-goal axis; see
+:mod:`uavplan_env.problem`). The best vector is re-evaluated once for its terms and feasibility.
 
 Extra columns: ``n_uav``, ``feasible`` (0/1), ``reason`` (violated categories, "" if feasible),
 ``per_uav`` (the per-UAV costs, ``;``-separated), ``fleet_average`` (total / n_uav, the paper's
@@ -22,7 +24,10 @@ from baselines.bench.runner import Plan, common_fingerprint, make_specs
 from baselines.bench.spec import BenchError, RunSpec
 from baselines.bench.tasks import drive, make_optimizer, resolve_scenario, scenario_task
 
-TERM_COLUMNS = ["path", "height", "curve", "threat", "collision"]
+from uavplan_env.problem import DEFAULT_ENCODING, ENCODINGS
+from uavplan_env.terms import TERMS
+
+TERM_COLUMNS = list(TERMS)
 EXTRA_COLUMNS = ["n_uav", "feasible", "reason", "per_uav", "fleet_average"] + TERM_COLUMNS
 
 __all__ = ["EXTRA_COLUMNS", "add_arguments", "parse_scenarios", "plan", "execute", "outcome_extras"]
@@ -31,6 +36,8 @@ __all__ = ["EXTRA_COLUMNS", "add_arguments", "parse_scenarios", "plan", "execute
 def add_arguments(p: Any, default: list[str]) -> None:
     p.add_argument("--scenarios", default=None,
                    help=f"comma list of built-in scenario names or TOML paths (default {','.join(default)})")
+    p.add_argument("--encoding", choices=ENCODINGS, default=DEFAULT_ENCODING,
+                   help=f"waypoint encoding of the decision vector (default {DEFAULT_ENCODING})")
 
 
 def parse_scenarios(text: str | None, default: list[str]) -> tuple[list[str], dict[str, str]]:
@@ -59,9 +66,10 @@ def plan(args: Any, name: str, module: str, default: list[str]) -> Plan:
     scenarios, paths = parse_scenarios(args.scenarios, default)
     specs = []
     for sc in scenarios:
-        options = {"pop_size": args.pop_size, "iterations": args.iterations, "scenario": paths.get(sc, sc)}
+        options = {"pop_size": args.pop_size, "iterations": args.iterations, "scenario": paths.get(sc, sc),
+                   "encoding": args.encoding}
         specs += make_specs(module, name, args.seed, [sc], algs, args.runs, options)
-    fingerprint = {**common_fingerprint(args), "scenarios": scenarios, "algorithms": algs}
+    fingerprint = {**common_fingerprint(args), "scenarios": scenarios, "algorithms": algs, "encoding": args.encoding}
     return Plan(specs, fingerprint, EXTRA_COLUMNS)
 
 
@@ -80,7 +88,7 @@ def outcome_extras(problem: Any, x: np.ndarray) -> dict[str, Any]:
 
 def execute(spec: RunSpec) -> Any:
     """One run on one scenario (in a worker)."""
-    problem = scenario_task(spec.options.get("scenario", spec.task))
+    problem = scenario_task(spec.options.get("scenario", spec.task), spec.options.get("encoding", DEFAULT_ENCODING))
     opt = make_optimizer(spec, problem.lower, problem.upper)
     out = drive(opt, problem.objective)
     out.extra = outcome_extras(problem, out.x)

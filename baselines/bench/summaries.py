@@ -15,6 +15,7 @@ import numpy as np
 
 from baselines.bench import stats
 from baselines.bench.report import column, curves_of, fmt, group, md_table, ordered, plot_box, plot_curves
+from uavplan_env.terms import TERMS
 
 __all__ = ["function_report", "planning_report", "header", "budget_block"]
 
@@ -184,7 +185,7 @@ def planning_report(out: Path, rows: list[dict[str, str]], meta: dict[str, Any],
             hdr = ["algorithm"] + [f"path {i + 1} (best)" for i in range(n_uav)] + ["average (best)"] \
                 + [f"path {i + 1} (mean)" for i in range(n_uav)] + ["average (mean)"]
             text.append(md_table(hdr, path_rows))
-        terms = [c for c in ("path", "height", "curve", "threat", "collision") if rows and c in rows[0]]
+        terms = [c for c in TERMS if rows and c in rows[0]]
         if terms:
             text.append("\nCost terms of the best run (before weights):\n\n")
             trows = []
@@ -201,7 +202,8 @@ def planning_report(out: Path, rows: list[dict[str, str]], meta: dict[str, Any],
                         ylabel="best-so-far cost")
             plot_box(out / f"box_{slug}.png", f"{task}: final cost over runs",
                      {a: column(by[(task, a)], "best") for a in algs if by.get((task, a))}, ylabel="final cost")
-            pics = _path_pictures(out, task, slug, {a: by[(task, a)] for a in algs if by.get((task, a))})
+            pics = _path_pictures(out, task, slug, {a: by[(task, a)] for a in algs if by.get((task, a))},
+                                  meta.get("fingerprint", {}).get("encoding", "free"))
             text.append(f"\n![{task} convergence](curves_{slug}.png) ![{task} box plot](box_{slug}.png)\n")
             for pic in pics:
                 text.append(f"\n![{task} best paths]({pic})\n")
@@ -215,11 +217,12 @@ def planning_report(out: Path, rows: list[dict[str, str]], meta: dict[str, Any],
     return "".join(text)
 
 
-def _path_pictures(out: Path, task: str, slug: str, runs: dict[str, list[dict[str, str]]]) -> list[str]:
+def _path_pictures(out: Path, task: str, slug: str, runs: dict[str, list[dict[str, str]]],
+                   encoding: str) -> list[str]:
     """3-D pictures of each algorithm's best path(s) via ``uavplan_env.render`` (empty when unavailable)."""
     from baselines.bench.paths import render_best_paths
 
-    return render_best_paths(out, task, slug, runs)
+    return render_best_paths(out, task, slug, runs, encoding)
 
 
 # --------------------------------------------------------------------------- budgets
