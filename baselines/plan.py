@@ -40,6 +40,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--iterations", type=positive_int, default=300, help="optimizer iterations (default 300)")
     p.add_argument("--max-evals", type=positive_int, default=None,
                    help="hard budget of cost evaluations (default: pop-size x iterations, as the algorithm spends)")
+    p.add_argument("--encoding", default=None,
+                   help="decision-vector encoding of the waypoints: free | corridor (default: PlanningProblem's)")
     p.add_argument("--out", default="out/plan", help="output directory (default out/plan)")
     p.add_argument("--animate", action="store_true",
                    help="also write fleet.gif: the fleet flying its paths on the shared clock (top view)")
@@ -121,7 +123,13 @@ def _prepare(args):
         sc = ue.load_scenario(args.scenario)
     except ue.ScenarioError as exc:
         raise _usage(f"argument --scenario: {exc}") from None
-    prob = ue.PlanningProblem(sc)
+    from uavplan_env.problem import DEFAULT_ENCODING, ENCODINGS
+
+    if args.encoding is None:
+        args.encoding = DEFAULT_ENCODING
+    if args.encoding not in ENCODINGS:
+        raise _usage(f"argument --encoding: got {args.encoding!r}; allowed: {' | '.join(ENCODINGS)}")
+    prob = ue.PlanningProblem(sc, encoding=args.encoding)
     if args.algorithm != "straight":
         import optimizers
 
@@ -149,7 +157,8 @@ def run(args) -> int:
 
     refs = reference_paths(sc)
     ref_res = problem.cost(np.stack(list(refs.values())))
-    say(f"scenario {sc.name}: {sc.n_uav} UAV(s), {sc.n_waypoints} waypoints, dim {problem.dim}")
+    say(f"scenario {sc.name}: {sc.n_uav} UAV(s), {sc.n_waypoints} waypoints, {args.encoding} encoding, "
+        f"dim {problem.dim}")
     say("calibration (straight start-goal path and hand-made detours):")
     say(_table([(k, ref_res, i) for i, k in enumerate(refs)], sc.weights))
     say()
@@ -187,6 +196,7 @@ def run(args) -> int:
     result = {
         "scenario": sc.name,
         "algorithm": args.algorithm,
+        "encoding": args.encoding,
         "seed": args.seed,
         "pop_size": args.pop_size,
         "iterations": nit,

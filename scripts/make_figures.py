@@ -7,7 +7,7 @@ Writes into ``--out``:
 * ``demo-3d.png``, ``demo-top.png``: the plan of ``make demo`` (SDSCHO on paper-single, seed 0,
   population 30, 300 iterations; :data:`DEMO`), 3-D and top view, next to the straight path;
 * ``fleet-3d.png``, ``fleet-top.png``, ``fleet.gif``: the three-UAV fleet of paper-three planned
-  jointly with the same settings, and its flight on the shared clock (10 fps, 10 s);
+  jointly (:data:`FLEET`), and its flight on the shared clock (10 fps, 10 s);
 * ``convergence-paper-single.png``, ``box-paper-single.png``: best-so-far curves (median and
   quartiles) and final costs of the benchmark sweep stored in ``--data``/single (``uavplan bench
   single``; whatever runs are there), on a log cost axis.
@@ -31,7 +31,11 @@ if str(ROOT) not in sys.path:
 #: The arguments of ``make demo`` (tests/test_plan.py checks that the Makefile says the same).
 DEMO = ["--scenario", "paper-single", "--algorithm", "sdscho", "--seed", "0", "--pop-size", "30",
         "--iterations", "300"]
-FLEET_SCENARIO = "paper-three"
+#: The three-UAV fleet: paper-three planned jointly. PSO in the corridor encoding: of the settings
+#: tried at make demo's budget (SDSCHO, PSO, MSCHO, MAOA; free and corridor encodings; seed 0)
+#: the one whose fleet ends feasible, so the picture shows a plan that flies.
+FLEET = ["--scenario", "paper-three", "--algorithm", "pso", "--encoding", "corridor", "--seed", "0",
+         "--pop-size", "30", "--iterations", "300"]
 SWEEP, SWEEP_TASK = "single", "paper-single"
 
 
@@ -45,8 +49,9 @@ def plan_pictures(out: Path, iterations: int | None = None) -> list[Path]:
     """Run ``uavplan plan`` for the demo and the fleet; copy their pictures into ``out``."""
     from baselines.cli import main
 
-    demo = DEMO if iterations is None else _set(DEMO, "--iterations", str(iterations))
-    fleet = _set(demo, "--scenario", FLEET_SCENARIO)
+    demo, fleet = DEMO, FLEET
+    if iterations is not None:
+        demo, fleet = _set(DEMO, "--iterations", str(iterations)), _set(FLEET, "--iterations", str(iterations))
     written = []
     with tempfile.TemporaryDirectory() as tmp:
         for name, argv, extra in (("demo", demo, []), ("fleet", fleet, ["--animate"])):

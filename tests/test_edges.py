@@ -137,6 +137,7 @@ def _assert_usage_error(code, out, err, argument, allowed):
     (["--iterations", "2.5"], "--iterations", "integer >= 1"),
     (["--algorithm", "nope"], "--algorithm", "allowed: sdscho"),
     (["--scenario", "nowhere"], "--scenario", "allowed: one of"),
+    (["--encoding", "nope"], "--encoding", "allowed: free | corridor"),
     (["--out", "/dev/null"], "--out", "exists and is not a directory"),
     (["--out", "/proc/forbidden"], "--out", "cannot be created"),
     (["--animate", "--fps", "3"], "--fps", "allowed: one of 1, 2, 4, 5, 10"),
