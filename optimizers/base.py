@@ -34,20 +34,29 @@ __all__ = ["Optimizer", "as_bounds", "as_generator"]
 
 
 def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
-    """``np.random.Generator`` from an int seed, a Generator (used as is) or None (fresh entropy)."""
+    """``np.random.Generator`` from an int seed >= 0, a Generator (used as is) or None (fresh entropy).
+
+    A negative int raises ``ValueError`` and a bool or any other type ``TypeError``, both naming ``seed``.
+    """
     if isinstance(seed, np.random.Generator):
         return seed
-    if seed is None or isinstance(seed, (int, np.integer)):
-        return np.random.default_rng(seed)
-    raise TypeError(f"seed must be an int, a numpy.random.Generator or None, got {type(seed).__name__}")
+    if seed is None:
+        return np.random.default_rng()
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
+        if seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, a numpy.random.Generator or None, got {seed!r}")
+        return np.random.default_rng(int(seed))
+    raise TypeError(f"seed must be a non-negative integer, a numpy.random.Generator or None, got {seed!r} "
+                    f"({type(seed).__name__})")
 
 
 def as_bounds(lower: Any, upper: Any, dim: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Validate and broadcast box bounds to two float64 ``(dim,)`` arrays.
 
     ``lower``/``upper`` are scalars or 1-D arrays; with two scalars ``dim`` is required.
-    Raises ``ValueError`` naming the argument on shape mismatch, non-finite values or
-    ``lower >= upper`` in any coordinate.
+    Raises ``ValueError`` naming the argument on shape mismatch, an empty box (dim 0), non-finite
+    values, ``lower >= upper`` in any coordinate, or a width ``upper - lower`` that overflows float64
+    (e.g. lower = -1e308, upper = 1e308: no candidate could be drawn inside such a box).
     """
     lo = np.asarray(lower, dtype=float)
     hi = np.asarray(upper, dtype=float)
@@ -69,12 +78,21 @@ def as_bounds(lower: Any, upper: Any, dim: int | None = None) -> tuple[np.ndarra
     if not sizes:
         raise ValueError("dim is required when lower and upper are both scalars")
     n = sizes.pop()
+    if n < 1:
+        raise ValueError("lower and upper must have at least one coordinate (dim >= 1), got empty arrays")
     lo = np.broadcast_to(lo, (n,)).astype(float)
     hi = np.broadcast_to(hi, (n,)).astype(float)
     bad = np.flatnonzero(lo >= hi)
     if bad.size:
         j = int(bad[0])
         raise ValueError(f"lower must be < upper in every coordinate; coordinate {j}: lower={lo[j]} >= upper={hi[j]}")
+    with np.errstate(over="ignore"):
+        width = hi - lo
+    wide = np.flatnonzero(~np.isfinite(width))
+    if wide.size:
+        j = int(wide[0])
+        raise ValueError(f"upper - lower must be a finite float in every coordinate; coordinate {j}: "
+                         f"lower={lo[j]}, upper={hi[j]} (width overflows float64)")
     return lo, hi
 
 
@@ -85,8 +103,8 @@ class Optimizer:
     ----------
     lower, upper : float or array_like (dim,)
         Box bounds; every candidate from :meth:`ask` lies inside them.
-    pop_size : int >= 1
-        Population size N.
+    pop_size : int >= 1 or None
+        Population size N (None: the algorithm's :meth:`default_pop_size`, 30 unless it says otherwise).
     max_iter : int >= 1
         Main-loop iterations T_max (the run is ``done`` after it).
     seed : int, numpy.random.Generator or None
@@ -104,6 +122,8 @@ class Optimizer:
     best_f : float, its value (+inf before the first tell).
     nfev : int, evaluations told so far.  nit : int, completed iterations.
     history : list[float], best-so-far value after each completed iteration.
+    stop_reason : str or None, why the run ended before ``max_iter``/``max_evals`` (e.g. CMA-ES's
+    termination criteria), None otherwise.
     """
 
     name: ClassVar[str] = "base"
@@ -113,7 +133,7 @@ class Optimizer:
         self,
         lower: Any,
         upper: Any,
-        pop_size: int = 30,
+        pop_size: int | None = None,
         max_iter: int = 500,
         seed: int | np.random.Generator | None = None,
         max_evals: int | None = None,
@@ -122,10 +142,13 @@ class Optimizer:
     ) -> None:
         self.lower, self.upper = as_bounds(lower, upper, dim)
         self.dim = self.lower.size
+        if pop_size is None:
+            pop_size = self.default_pop_size(self.dim)
         for label, value in (("pop_size", pop_size), ("max_iter", max_iter)):
             if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"{label} must be an integer >= 1, got {value!r}")
-        if max_evals is not None and (not isinstance(max_evals, (int, np.integer)) or max_evals < 1):
+        if max_evals is not None and (not isinstance(max_evals, (int, np.integer))
+                                      or isinstance(max_evals, (bool, np.bool_)) or max_evals < 1):
             raise ValueError(f"max_evals must be an integer >= 1 or None, got {max_evals!r}")
         self.pop_size = int(pop_size)
         self.max_iter = int(max_iter)
@@ -142,6 +165,7 @@ class Optimizer:
         self.nfev = 0
         self.nit = 0
         self.history: list[float] = []
+        self.stop_reason: str | None = None  # set by an algorithm that ends on its own criteria
         self._gen: Generator[np.ndarray, np.ndarray, None] = self._search()
         self._pending: np.ndarray | None = None  # the algorithm's full request
         self._granted = 0  # how many of its rows ask() handed out
@@ -150,6 +174,11 @@ class Optimizer:
         self._next_request: np.ndarray | None = None
 
     # ------------------------------------------------------------------ public API
+    @classmethod
+    def default_pop_size(cls, dim: int) -> int:
+        """The population used when ``pop_size`` is None (30; CMA-ES: 4 + floor(3 ln dim))."""
+        return 30
+
     @property
     def done(self) -> bool:
         """True once ``max_iter`` iterations ran or the evaluation budget is spent."""

@@ -20,7 +20,7 @@ def minimize(
     lower: Any,
     upper: Any,
     algorithm: str = "sdscho",
-    pop_size: int = 30,
+    pop_size: int | None = None,
     max_iter: int = 500,
     seed: int | np.random.Generator | None = 0,
     max_evals: int | None = None,
@@ -39,8 +39,10 @@ def minimize(
         Box bounds (``dim`` is required when both are scalars).
     algorithm : str
         One of :func:`optimizers.available`.
-    pop_size, max_iter : int >= 1
-        Population size and main-loop iterations.
+    pop_size : int >= 1 or None
+        Population size (None: the algorithm's default, 30; CMA-ES: 4 + floor(3 ln dim)).
+    max_iter : int >= 1
+        Main-loop iterations.
     seed : int, numpy.random.Generator or None
         Same seed, same numbers.
     max_evals : int >= 1 or None
@@ -77,6 +79,8 @@ def minimize(
         message = "stopped by callback"
     elif opt.max_evals is not None and opt.nfev >= opt.max_evals:
         message = "evaluation budget spent"
+    elif opt.stop_reason is not None:
+        message = opt.stop_reason
     else:
         message = "iteration limit reached"
     return OptimizeResult(

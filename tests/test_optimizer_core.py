@@ -1,6 +1,7 @@
 """The shared optimizer core (base ask/tell, registry, minimize), exercised through every algorithm.
 
-Algorithms whose module has not landed yet are skipped (pytest.importorskip).
+Every name: the paper's eight, ``cmaes`` and the library adapters ``pycma``/``ngopt`` (skipped
+when their library is not installed).
 """
 
 from __future__ import annotations
@@ -10,15 +11,23 @@ import pytest
 
 import optimizers
 from optimizers import functions as F
-from optimizers.registry import _ALGORITHMS
+from optimizers.registry import _ALGORITHMS, OPTIONAL
 
-NAMES = ["sdscho", "scho", "mscho", "pso", "woa", "aoa", "saoa", "maoa"]
+NAMES = ["sdscho", "scho", "mscho", "pso", "woa", "aoa", "saoa", "maoa"]  # the paper's eight
+CMA_FAMILY = ["cmaes", "pycma", "ngopt"]  # CMA-ES and the adapters: pop_size >= 2, may end on their own
+ALL = NAMES + CMA_FAMILY
+# NGOpt's low-dimensional portfolios fit surrogate models at every ask (seconds per run on this 4-D
+# box): the many-run checks run it under -m slow; budget, errors and callback run by default.
+ALL_HEAVY = NAMES + ["cmaes", "pycma", pytest.param("ngopt", marks=pytest.mark.slow)]
 LOWER = np.array([-5.0, 0.0, 10.0, -1e-3])
 UPPER = np.array([5.0, 1.0, 20.0, 1e-3])
 
 
 def _need(name: str) -> None:
-    pytest.importorskip(_ALGORITHMS[name].split(":")[0])
+    if name in OPTIONAL:
+        pytest.importorskip(OPTIONAL[name][1])
+    else:
+        pytest.importorskip(_ALGORITHMS[name].split(":")[0])
 
 
 def _shifted_sphere(X):
@@ -26,8 +35,12 @@ def _shifted_sphere(X):
     return (((X - centre) / (UPPER - LOWER)) ** 2).sum(axis=1)
 
 
-def test_registry_lists_the_eight_names_in_table_order():
-    assert optimizers.available() == NAMES
+def test_registry_lists_the_paper_eight_then_cmaes_then_installed_adapters():
+    import importlib.util
+
+    installed = [n for n in ("pycma", "ngopt") if importlib.util.find_spec(OPTIONAL[n][1]) is not None]
+    assert optimizers.available() == NAMES + ["cmaes"] + installed
+    assert optimizers.paper_algorithms() == NAMES
 
 
 def test_unknown_name_lists_valid_ones():
@@ -37,7 +50,7 @@ def test_unknown_name_lists_valid_ones():
         optimizers.get(3)
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", ALL_HEAVY)
 def test_same_seed_same_numbers(name):
     _need(name)
     runs = [optimizers.minimize(_shifted_sphere, LOWER, UPPER, algorithm=name, pop_size=12, max_iter=25, seed=s)
@@ -51,7 +64,7 @@ def test_same_seed_same_numbers(name):
     assert np.array_equal(r1.history, r2.history)
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", ALL_HEAVY)
 def test_bounds_respected_and_history_consistent(name):
     _need(name)
     opt = optimizers.create(name, LOWER, UPPER, pop_size=15, max_iter=60, seed=1)
@@ -63,13 +76,14 @@ def test_bounds_respected_and_history_consistent(name):
         rows += len(X)
         opt.tell(_shifted_sphere(X))
     assert opt.nfev == rows
-    assert opt.nit == 60 and len(opt.history) == 60
+    assert len(opt.history) == opt.nit
+    assert opt.nit == 60 or (name in CMA_FAMILY and opt.stop_reason), (opt.nit, opt.stop_reason)
     h = np.asarray(opt.history)
     assert np.all(np.diff(h) <= 0), "best-so-far must never increase"
     assert h[-1] == opt.best_f == pytest.approx(float(_shifted_sphere(opt.best_x[None])[0]))
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", ALL_HEAVY)
 def test_makes_progress_on_some_seed(name):
     # Progress is a property of the algorithm, not of one seed: SCAAOA (saoa), like its literal
     # reference, often stalls after its first iteration on this off-centre box (2 of 10 seeds
@@ -84,7 +98,7 @@ def test_makes_progress_on_some_seed(name):
     assert improved >= 1, f"{name} never improved on its first iteration in 10 seeds"
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", ALL)
 @pytest.mark.parametrize("budget", [137, 7, 240])
 def test_budget_is_exact(name, budget):
     _need(name)
@@ -101,7 +115,7 @@ def test_budget_is_exact(name, budget):
     assert len(res.history) == res.nit
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", ALL_HEAVY)
 def test_non_finite_values_are_treated_as_worst(name):
     _need(name)
 
@@ -120,7 +134,7 @@ def test_non_finite_values_are_treated_as_worst(name):
     assert allbad.fun == np.inf and not allbad.success and allbad.nfev > 0
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", ALL)
 def test_bad_input_errors(name):
     _need(name)
     with pytest.raises(ValueError, match="lower must be < upper"):
@@ -147,7 +161,7 @@ def test_bad_input_errors(name):
         optimizers.minimize(lambda X: np.zeros(1), -1.0, 1.0, dim=2, algorithm=name, pop_size=4, max_iter=3)
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", ALL)
 def test_callback_sees_each_iteration_and_can_stop(name):
     _need(name)
     seen = []
@@ -167,3 +181,51 @@ def test_single_individual_and_single_iteration_run(name):
     for pop, iters in ((1, 10), (5, 1), (2, 2)):
         res = optimizers.minimize(fn, *fn.bounds(), algorithm=name, pop_size=pop, max_iter=iters, seed=0)
         assert np.isfinite(res.fun) and res.nit == iters and len(res.history) == iters
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_box_whose_width_overflows_is_rejected_naming_lower_and_upper(name):
+    # issue 12: create("sdscho", -1e308, 1e308, dim=2).ask() used to hand out inf candidates
+    _need(name)
+    with pytest.raises(ValueError, match=r"upper - lower must be a finite.*coordinate 0: lower=-1e\+308, upper=1e\+308"):
+        optimizers.create(name, -1e308, 1e308, dim=2)
+    with pytest.raises(ValueError, match="coordinate 1"):
+        optimizers.create(name, [0.0, -1.7e308], [1.0, 1.7e308])
+    opt = optimizers.create(name, -1e100, 1e100, dim=2, pop_size=4, max_iter=3, seed=0)  # wide but finite
+    while not opt.done:
+        X = opt.ask()
+        assert np.all(np.isfinite(X)) and np.all(np.abs(X) <= 1e100)
+        opt.tell(np.abs(X).sum(axis=1))
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_empty_box_is_rejected_before_any_evaluation(name):
+    # issue 12: minimize(f, [], []) used to spend 15,000 evaluations of a 0-D problem
+    _need(name)
+    calls = []
+    with pytest.raises(ValueError, match=r"at least one coordinate \(dim >= 1\)"):
+        optimizers.minimize(lambda X: calls.append(1) or np.zeros(len(X)), [], [], algorithm=name)
+    assert calls == []
+    with pytest.raises(ValueError, match="dim must be >= 1"):
+        optimizers.create(name, 0.0, 1.0, dim=0)
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_bad_seed_and_boolean_budget_are_named(name):
+    _need(name)
+    with pytest.raises(ValueError, match=r"seed must be a non-negative integer.*got -1"):
+        optimizers.minimize(_shifted_sphere, LOWER, UPPER, algorithm=name, seed=-1)
+    with pytest.raises(ValueError, match="seed must be a non-negative integer"):
+        optimizers.create(name, LOWER, UPPER, seed=np.int64(-5))
+    for bad in (True, 1.5, "0"):
+        with pytest.raises(TypeError, match="seed must be a non-negative integer"):
+            optimizers.create(name, LOWER, UPPER, seed=bad)
+    for bad in (True, False, 2.0):
+        with pytest.raises(ValueError, match=r"max_evals must be an integer >= 1 or None, got"):
+            optimizers.create(name, LOWER, UPPER, max_evals=bad)
+
+
+def test_default_population_is_the_algorithms_own():
+    assert optimizers.create("pso", LOWER, UPPER).pop_size == 30
+    assert optimizers.create("cmaes", -1.0, 1.0, dim=90).pop_size == 4 + int(3 * np.log(90)) == 17
+    assert optimizers.create("cmaes", LOWER, UPPER, pop_size=30).pop_size == 30

@@ -33,7 +33,7 @@ def add_common_arguments(p: argparse.ArgumentParser, name: str) -> None:
                    help="base seed; each run's seed derives from it and the run's identity (default 0)")
     g.add_argument("--iterations", type=positive_int, default=500, help="main-loop iterations per run (default 500)")
     g.add_argument("--pop-size", type=positive_int, default=30, help="population size (default 30)")
-    g.add_argument("--algorithms", default=None, help="comma list of algorithms (default: all)")
+    g.add_argument("--algorithms", default=None, help="comma list of algorithms (default: the paper's eight; also cmaes, pycma, ngopt)")
     g.add_argument("--out", default=f"out/bench/{name}", help=f"output directory (default out/bench/{name})")
     g.add_argument("--resume", action="store_true",
                    help="continue the sweep already in --out (same command); finished runs are kept")

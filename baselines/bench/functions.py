@@ -62,7 +62,8 @@ def parse_functions(text: str | None, default: list[str] = PAPER_FUNCTIONS) -> l
 def parse_algorithms(text: str | None) -> list[str]:
     import optimizers
 
-    algs = parse_names(text, optimizers.available(), "algorithm", optimizers.available())
+    # default: the paper's eight (cmaes and the installed pycma/ngopt adapters run when named)
+    algs = parse_names(text, optimizers.available(), "algorithm", optimizers.paper_algorithms())
     check_algorithms(algs)
     return algs
 
