@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from baselines.cliargs import out_dir_problem
@@ -92,7 +93,9 @@ def main(argv: list[str] | None = None) -> int:
         print(problem, file=sys.stderr)
         raise UsageExit(problem)
     try:
-        return int(args.func(args) or 0)
+        status = int(args.func(args) or 0)
+        sys.stdout.flush()          # here, not at exit: a closed pipe is then caught below
+        return status
     except SystemExit as exc:
         if isinstance(exc.code, str):      # a command's own one-line report of a user mistake
             print(exc.code, file=sys.stderr)
@@ -101,6 +104,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader went away (`uavplan ... | head`): stop quietly like other Unix tools; stdout goes
+        # to /dev/null so the interpreter's final flush does not raise again (Python docs, signal)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":

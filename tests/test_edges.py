@@ -195,3 +195,18 @@ def test_uavplan_executable_prints_no_traceback(tmp_path):
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert proc.stderr.strip() == ("uavplan plan: error: argument --seed: must be an integer >= 0, got -1 "
                                    "(see 'uavplan plan --help')")
+
+
+def test_closed_pipe_ends_quietly(tmp_path):
+    # `uavplan plan ... | head -2`: the reader goes away; no BrokenPipeError traceback
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "baselines.cli", "plan", "--algorithm", "straight", "--out",
+                             str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.readline()
+    proc.stdout.close()                          # like head after its lines
+    err = proc.stderr.read().decode()
+    proc.wait(timeout=120)
+    assert "Traceback" not in err and "BrokenPipeError" not in err
+    assert proc.returncode in (0, 141)           # 0 when everything fitted in the pipe buffer first

@@ -181,6 +181,7 @@ def test_make_figures_writes_every_picture_with_make_demo_settings(tmp_path):
     spec.loader.exec_module(mf)
     demo = re.search(r"^demo:.*\n\t(.*)$", (root / "Makefile").read_text(), re.M).group(1)
     assert "uavplan plan " + " ".join(mf.DEMO) + " " in demo          # the README's pictures are make demo's
+    assert demo.rstrip().endswith("--animate")                          # make demo writes fleet.gif too
     assert mf.main(["--out", str(tmp_path), "--iterations", "2"]) == 0
     for name in ("demo-3d.png", "demo-top.png", "fleet-3d.png", "fleet-top.png", "convergence-paper-single.png",
                  "box-paper-single.png"):
