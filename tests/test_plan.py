@@ -187,3 +187,17 @@ def test_make_figures_writes_every_picture_with_make_demo_settings(tmp_path):
                  "box-paper-single.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
     assert (tmp_path / "fleet.gif").read_bytes()[:6] == b"GIF89a"
+
+
+def test_line_progress_resumed_prints_only_the_quarters_left():
+    import io
+
+    from baselines.progress import progress_bar
+
+    log = io.StringIO()
+    bar = progress_bar(8, "bench x", unit="run", file=log, initial=5)      # 5 of 8 runs already on disk
+    assert bar.n == 5
+    for _ in range(3):
+        bar.update(1)
+    bar.close()
+    assert [t.split(",")[0] for t in log.getvalue().splitlines()] == ["bench x: 6/8 run (75%)", "bench x: 8/8 run (100%)"]
