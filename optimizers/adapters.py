@@ -78,9 +78,10 @@ class _UnitBoxAdapter(Optimizer):
         X = self.lower + np.asarray(U, dtype=float) * (self.upper - self.lower)
         return np.minimum(np.maximum(X, self.lower, out=X), self.upper, out=X)
 
-    def _batch(self) -> int:
+    def _batch(self, size: int) -> int:
+        """How many of ``size`` wanted candidates the budget still allows."""
         left = self.evals_left
-        return self.pop_size if left is None else min(self.pop_size, left)
+        return size if left is None else min(size, left)
 
 
 class PyCMA(_UnitBoxAdapter):
@@ -118,7 +119,7 @@ class PyCMA(_UnitBoxAdapter):
             es = self._strategy(lam, unit_start(self, run))
             reason = None
             while self.nit < self.max_iter:
-                k = self._batch()
+                k = self._batch(lam)
                 if k <= 0:
                     break
                 U = np.asarray(es.ask(), dtype=float)
@@ -164,7 +165,7 @@ class NGOpt(_UnitBoxAdapter):
             opt = ng.optimizers.NGOpt(parametrization=param, budget=self.budget, num_workers=self.pop_size)
             self.selected = type(opt.optim).__name__ if hasattr(opt, "optim") else None
             while self.nit < self.max_iter:
-                k = self._batch()
+                k = self._batch(self.pop_size)
                 if k <= 0:
                     return
                 cands = [opt.ask() for _ in range(k)]
