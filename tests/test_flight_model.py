@@ -229,6 +229,13 @@ def test_corridor_encoding_round_trip_and_straight_line():
     np.testing.assert_allclose(along, np.broadcast_to(spline.greville(sc.n_waypoints + 2)[1:-1], along.shape), atol=1e-9)
     np.testing.assert_array_equal(prob.objective(X), ue.PathCost(sc)(W).total)
     assert np.all(prob.lower.reshape(3, -1, 2)[..., 1] == sc.z_range[0])
+    # the offset bounds are exactly where the lateral line leaves the map: corners of the box
+    # decode to waypoints on the map's edge, never outside
+    for bound in (prob.lower, prob.upper):
+        E = prob.decode(np.where(np.arange(prob.dim) % 2 == 0, bound, 50.0))[0]
+        assert np.all(E[..., :2] >= sc.box[:2, 0] - 1e-9) and np.all(E[..., :2] <= sc.box[:2, 1] + 1e-9)
+        on_edge = np.isclose(E[..., :2], sc.box[:2, 0], atol=1e-9) | np.isclose(E[..., :2], sc.box[:2, 1], atol=1e-9)
+        assert on_edge.any(axis=-1).all()
 
 
 def test_unknown_encoding_is_one_clear_error():

@@ -269,12 +269,12 @@ class PathCost:
 
     # ------------------------------------------------------------------ evaluation
     def __call__(self, waypoints, return_samples: bool = False) -> CostResult:
-        C = self.control_points(waypoints)
-        P, U = C.shape[:2]
+        W = self._check(waypoints)
+        P, U = W.shape[:2]
         step = max(1, CHUNK_PATHS // U)
         raws, samples = [], []
         for a in range(0, P, step):   # a loop over memory-bounded chunks, never over fleets
-            raw, S = self._raw(C[a:a + step])
+            raw, S = self._raw(self.control_points(W[a:a + step]))
             raws.append(raw)
             if return_samples:
                 samples.append(S)
@@ -321,8 +321,10 @@ class PathCost:
         fleet_bits = np.bitwise_or.reduce(bits, axis=1)
         per_feasible = (bits == 0) & np.isfinite(per_total)
         feasible = (fleet_bits == 0) & np.isfinite(total)
-        per_reason = np.where((bits == 0) & ~per_feasible, NON_FINITE, _REASONS[bits])
-        reason = np.where((fleet_bits == 0) & ~feasible, NON_FINITE, _REASONS[fleet_bits])
+        per_reason = _REASONS[bits]
+        per_reason[(bits == 0) & ~per_feasible] = NON_FINITE
+        reason = _REASONS[fleet_bits]
+        reason[(fleet_bits == 0) & ~feasible] = NON_FINITE
         depth_d = {c: depth[..., i] for i, c in enumerate(PATH_CATEGORIES)}
         depth_d[CATEGORIES[SEPARATION]] = sep_depth
         return CostResult(

@@ -9,9 +9,9 @@ Two waypoint encodings (``PlanningProblem(sc, encoding=...)``):
   abscissa) of its start-goal axis, moved sideways by a lateral offset ``o_k`` (horizontal,
   perpendicular to the axis; positive to the left of the direction of flight) and flown at the
   altitude ``z_k``. ``X[p]`` holds ``(o_1, z_1, ..., o_n, z_n)`` per UAV, C-order:
-  ``dim = n_uav * n_waypoints * 2``. Bounds: ``o`` in ``[-D, D]`` with D half the map's
-  horizontal diagonal (any point of the map is reachable from the axis's middle), ``z`` in the
-  map's z range. All-zero offsets at the straight line's altitudes fly exactly the straight path.
+  ``dim = n_uav * n_waypoints * 2``. Bounds: each offset's range is where its lateral line
+  crosses the map (so every waypoint is inside the map by construction), ``z`` the map's z
+  range. All-zero offsets at the straight line's altitudes fly exactly the straight path.
   It halves the dimension and cannot reorder waypoints along the route (no loops by
   construction); it cannot fly a route that doubles back along its own axis.
 
@@ -56,20 +56,33 @@ class PlanningProblem:
             lo, hi = box[:, 0], box[:, 1]
         else:
             self.var_shape = (sc.n_uav, sc.n_waypoints, 2)
-            half_diag = 0.5 * float(np.hypot(*(box[:2, 1] - box[:2, 0])))
-            lo = np.array([-half_diag, box[2, 0]])
-            hi = np.array([half_diag, box[2, 1]])
             axis = sc.goals - sc.starts
             side = np.stack([-axis[:, 1], axis[:, 0]], axis=1)          # left of the direction of flight
             norm = np.linalg.norm(side, axis=1, keepdims=True)
             # a vertical start-goal axis has no horizontal direction: offsets then move along x
             self._side = np.where(norm > 0, side / np.where(norm > 0, norm, 1.0), [[1.0, 0.0]])
+            lo = np.empty(self.var_shape)
+            hi = np.empty(self.var_shape)
+            lo[..., 0], hi[..., 0] = self._offset_range(box)
+            lo[..., 1], hi[..., 1] = box[2, 0], box[2, 1]
         self.dim = int(np.prod(self.var_shape))
         lo = np.broadcast_to(lo, self.var_shape).reshape(-1).copy()
         hi = np.broadcast_to(hi, self.var_shape).reshape(-1).copy()
         lo.setflags(write=False)
         hi.setflags(write=False)
         self.lower, self.upper = lo, hi
+
+    def _offset_range(self, box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(n_uav, n_waypoints) lowest and highest lateral offsets that keep each station's
+        waypoint inside the map's x-y rectangle (the station itself is inside: the map is convex)."""
+        q = self._axis_points()[..., :2]                                # (U, K, 2)
+        n = self._side[:, None, :]                                      # (U, 1, 2)
+        safe = np.where(n != 0, n, 1.0)
+        a = (box[:2, 0] - q) / safe
+        b = (box[:2, 1] - q) / safe
+        lo = np.where(n != 0, np.minimum(a, b), -np.inf).max(axis=-1)
+        hi = np.where(n != 0, np.maximum(a, b), np.inf).min(axis=-1)
+        return np.minimum(lo, 0.0), np.maximum(hi, 0.0)
 
     def _axis_points(self) -> np.ndarray:
         """(n_uav, n_waypoints, 3): the points at the Greville fractions of each start-goal axis."""
