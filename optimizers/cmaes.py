@@ -65,7 +65,6 @@ and an update from a truncated ranking would not be CMA-ES's).
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Generator
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -91,20 +90,27 @@ def linquad_transform(G: np.ndarray, lower: Any = 0.0, upper: Any = 1.0) -> np.n
     quadratic on ``[lb - al, lb + al]`` and ``[ub - au, ub + au]`` and the identity in between,
     with pycma's margins ``al``, ``au`` (:func:`_margin`). Tested against pycma's class.
     """
-    lb = np.broadcast_to(np.asarray(lower, dtype=float), G.shape[-1:])
-    ub = np.broadcast_to(np.asarray(upper, dtype=float), G.shape[-1:])
-    al, au = _margin(lb, lb, ub), _margin(ub, lb, ub)
     y = np.array(G, dtype=float, copy=True)
+    lb, ub = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    if lb.ndim == 0 and ub.ndim == 0:  # plain floats: 0-d array arithmetic would cost more than the passes
+        lb, ub = float(lb), float(ub)
+        al, au = float(_margin(lb, lb, ub)), float(_margin(ub, lb, ub))
+    else:
+        al, au = _margin(lb, lb, ub), _margin(ub, lb, ub)
+    lo_y, hi_y = y.min(initial=np.inf), y.max(initial=-np.inf)
+    if lo_y >= np.max(lb + al) and hi_y <= np.min(ub - au):  # all in the identity region (the usual case)
+        return y
     start = lb - 2 * al - (ub - lb) / 2.0
     period = 2 * (ub - lb + al + au)
-    far = (y < start) | (y > start + period)
-    if far.any():
+    # whole-array passes (cheaper than indexing the entries that move): shift far entries into
+    # one period, mirror at ub + au and lb - al, then the two quadratic pieces
+    if lo_y < np.min(start) or hi_y > np.max(start + period):
+        far = (y < start) | (y > start + period)
         y = np.where(far, y - period * np.floor((y - start) / period), y)
-    y = np.where(y > ub + au, y - 2 * (y - ub - au), y)
-    y = np.where(y < lb - al, y + 2 * (lb - al - y), y)
-    y = np.where(y < lb + al, lb + (y - (lb - al)) ** 2 / 4 / al, y)
-    y = np.where(y > ub - au, ub - (y - (ub + au)) ** 2 / 4 / au, y)
-    return y
+    y = np.where(y > ub + au, 2 * (ub + au) - y, y)
+    y = np.where(y < lb - al, 2 * (lb - al) - y, y)
+    y = np.where(y < lb + al, lb + (y - (lb - al)) ** 2 / (4 * al), y)
+    return np.where(y > ub - au, ub - (y - (ub + au)) ** 2 / (4 * au), y)
 
 
 @dataclass(frozen=True)
@@ -253,7 +259,7 @@ class CMAES(Optimizer):
         C, stale = self._cap_stds(C, sigma)
         eigen_evals = -np.inf if stale else 0.0
         evals, gen = 0, 0
-        best_hist: deque[float] = deque(maxlen=10 + math.ceil(30 * n / lam))
+        best_hist = np.full(10 + math.ceil(30 * n / lam), np.nan)  # ring buffer of generation bests
         csn = math.sqrt(par.cs * (2 - par.cs) * par.mueff)
         ccn = math.sqrt(par.cc * (2 - par.cc) * par.mueff)
         hsig_limit = (1.4 + 2 / (n + 1)) * par.chi_n
@@ -296,8 +302,9 @@ class CMAES(Optimizer):
                 wc[neg] *= n / np.einsum("ij,ij->i", Zs[neg], Zs[neg])
             c1a = par.c1 * (1 - (1 - hsig) * par.cc * (2 - par.cc))
             C *= 1 - c1a - par.cmu * wsum
-            C += par.c1 * np.outer(pc, pc)
-            C += par.cmu * ((Ys.T * wc) @ Ys)
+            # rank-one and rank-mu updates in one product: [p_c; y_1..y_lam]' diag(c1, c_mu w°) [...]
+            Yx = np.vstack((pc, Ys))
+            C += (Yx.T * np.concatenate(([par.c1], par.cmu * wc))) @ Yx
             sigma *= math.exp(min(1.0, par.cs / par.damps * (ps_norm / par.chi_n - 1)))
             C, stale = self._cap_stds(C, sigma)
             if stale:
@@ -307,12 +314,13 @@ class CMAES(Optimizer):
             # termination (pycma's criteria and default thresholds; Auger & Hansen 2005)
             if not (np.isfinite(sigma) and np.all(np.isfinite(C)) and np.all(np.isfinite(m))):
                 return "numerical failure (non-finite state)"
-            best_hist.append(float(fs[0]))
-            hist_range = _spread(best_hist)
+            best_hist[(gen - 1) % best_hist.size] = fs[0]
+            filled = best_hist if gen >= best_hist.size else best_hist[:gen]
+            hist_range = _spread(filled)
             stds = sigma * np.sqrt(np.diag(C))
             if _spread(fs) < tolfun and hist_range < tolfun:
                 return "tolfun"
-            if len(best_hist) > 9 and hist_range < tolfunhist:
+            if gen > 9 and hist_range < tolfunhist:
                 return "tolfunhist"
             if np.all(stds < tolx) and np.all(sigma * np.abs(pc) < tolx):
                 return "tolx"

@@ -5,7 +5,19 @@ Prints, for 500-iteration, population-30, 30-D runs on Sphere and Generalized Sc
 * our PSO, WOA and AOA next to mealpy 3.0.3's OriginalPSO / OriginalWOA / OriginalAOA, and the
   ratio (target: ours at least 15x faster for each of the three on both functions);
 * our PSO next to pyswarms 1.3.0 ``GlobalBestPSO`` with a batched objective (target: faster);
-* SDSCHO's own run time on 30-D Sphere (target: under 40 ms), when ``optimizers.sdscho`` exists.
+* SDSCHO's own run time on 30-D Sphere (target: under 40 ms), when ``optimizers.sdscho`` exists;
+* our ``cmaes`` next to pycma's ``CMAEvolutionStrategy`` (the ``cma`` extra, in this environment),
+  default population, ``x0`` = centre, ``sigma0`` = 0.3, bounds [0, 1]: 15,000 evaluations on
+  the 90-D planning problem ``uavplan_env.PlanningProblem("paper-three").objective`` on its box
+  rescaled to [0, 1], and 6,000 on 30-D Sphere ([-100, 100] rescaled to [0, 1]; both sides would
+  end a run on their tolerances at about 7,000-12,000 evaluations). Printed: CPU per run, the objective's share
+  (timed inside the same runs), the optimizer's own time (run minus objective) and both ratios;
+  target: ``cmaes`` at least 10x faster than pycma. BLAS is held to one thread for both (pycma's
+  eigendecompositions would otherwise use both cores and CPU time would overstate it).
+
+The peers run in a temporary working directory (pyswarms writes ``report.log`` into the current
+directory on import); at the end the script checks that the repository's top level and
+``scripts/`` hold no new files, and exits 1 if they do.
 
 mealpy pins numpy<=1.26, so the peers run in a SEPARATE virtual environment that this script
 creates on first use (``.venv-peers/`` at the repository root, git-ignored):
@@ -19,7 +31,8 @@ codes timed are single-threaded at these sizes, so CPU time is the run time on a
 times are printed beside them. Both sides of each ratio are measured in the same run.
 
 Usage: ``python scripts/bench_optimizers.py [--repeats N] [--peer-repeats M] [--json PATH]``.
-Exit status 0 also when a target is missed (the table says so); 2 when the peers cannot be set up.
+Exit status 0 also when a target is missed (the table says so); 1 when the run left files in the
+tree; 2 when the peers cannot be set up.
 """
 
 from __future__ import annotations
@@ -30,6 +43,7 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -102,14 +116,129 @@ def blas_note() -> str:
     return f"BLAS: {', '.join(info) or 'unknown'}; env {env or 'none'}"
 
 
+# --------------------------------------------------------------------------- cmaes vs pycma
+CMA_TARGET = 10.0
+
+
+class TimedObjective:
+    """Wraps a batched objective on the unit box and sums the CPU time spent inside it."""
+
+    def __init__(self, f):
+        self.f, self.cpu, self.evals = f, 0.0, 0
+
+    def __call__(self, U):
+        c0 = time.process_time()
+        v = self.f(np.asarray(U, dtype=float))
+        self.cpu += time.process_time() - c0
+        self.evals += len(v)
+        return v
+
+
+def cma_problems() -> dict:
+    """name -> (objective on the unit box, dim, evaluations per run)."""
+    import uavplan_env
+
+    problem = uavplan_env.PlanningProblem("paper-three")
+    lo, width = problem.lower, problem.upper - problem.lower
+
+    def planning(U):
+        return problem.objective(lo + U * width)
+
+    def sphere(U):
+        X = -100.0 + 200.0 * U
+        return np.sum(X * X, axis=1)
+
+    # Sphere: 6,000 evaluations, before either side's tolerances (tolfun, noeffectcoord) end a run
+    return {"paper-three-90D": (planning, lo.size, 15_000), "sphere-30D": (sphere, 30, 6_000)}
+
+
+def run_cmaes(f, dim: int, seed: int, evals: int) -> tuple[float, float, int, float]:
+    """(run CPU s, objective CPU s, evaluations, best) of our cmaes on the unit box."""
+    obj = TimedObjective(f)
+    c0 = time.process_time()
+    opt = optimizers.create("cmaes", 0.0, 1.0, dim=dim, max_iter=10**9, max_evals=evals, seed=seed)
+    while not opt.done:
+        opt.tell(obj(opt.ask()))
+    return time.process_time() - c0, obj.cpu, obj.evals, float(opt.best_f)
+
+
+def run_pycma(f, dim: int, seed: int, evals: int) -> tuple[float, float, int, float]:
+    """The same with pycma's CMAEvolutionStrategy, driven as its documentation does (ask, tell lists)."""
+    import warnings
+
+    import cma
+
+    obj = TimedObjective(f)
+    rng = np.random.default_rng(seed)
+    opts = {"bounds": [0.0, 1.0], "maxfevals": evals, "seed": np.nan, "verbose": -9, "verb_log": 0,
+            "verb_disp": 0, "randn": lambda *shape: rng.standard_normal(shape)}
+    c0 = time.process_time()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        es = cma.CMAEvolutionStrategy(dim * [0.5], 0.3, opts)
+        while not es.stop():
+            X = es.ask()
+            es.tell(X, obj(np.array(X)).tolist())
+    return time.process_time() - c0, obj.cpu, obj.evals, float(es.result.fbest)
+
+
+def cma_section(repeats: int) -> tuple[list[dict], bool]:
+    """Print and return the cmaes-vs-pycma rows; (rows, all targets met)."""
+    try:
+        import cma
+    except ImportError:
+        print("cmaes vs pycma: skipped (pycma not installed: pip install 'uavplan[cma]')")
+        return [], True
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # comes with the nevergrad extra; without it BLAS keeps its threads
+        from contextlib import nullcontext as threadpool_limits
+    print(f"\ncmaes vs pycma {cma.__version__}: default population, "
+          f"x0 = centre, sigma0 = 0.3 on [0, 1]^n; median of {repeats} runs (seeds 0..{repeats - 1}); "
+          "CPU seconds, BLAS on one thread")
+    header = (f"{'problem':16s} {'side':6s} {'run s':>7s} {'objective s':>11s} {'own s':>7s} {'evals':>6s} "
+              f"{'best':>11s}")
+    print(header)
+    print("-" * len(header))
+    rows, ok = [], True
+    with threadpool_limits(1):
+        for name, (f, dim, evals) in cma_problems().items():
+            f(np.full((2, dim), 0.5))  # warm-up (numba kernels of the cost model compile once)
+            sides = {}
+            for side, run in (("cmaes", run_cmaes), ("pycma", run_pycma)):
+                runs = [run(f, dim, s, evals) for s in range(repeats)]
+                med = [statistics.median(r[i] for r in runs) for i in range(4)]
+                sides[side] = {"run_s": med[0], "objective_s": med[1], "own_s": med[0] - med[1],
+                               "evals": int(med[2]), "best": med[3]}
+                d = sides[side]
+                print(f"{name:16s} {side:6s} {d['run_s']:7.3f} {d['objective_s']:11.3f} {d['own_s']:7.3f} "
+                      f"{d['evals']:6d} {d['best']:11.4g}")
+            ratio = sides["pycma"]["run_s"] / sides["cmaes"]["run_s"]
+            own_ratio = sides["pycma"]["own_s"] / max(sides["cmaes"]["own_s"], 1e-9)
+            met = ratio >= CMA_TARGET
+            ok &= met
+            print(f"{name:16s} ratio pycma/cmaes per run {ratio:.1f}x "
+                  f"({'ok' if met else 'MISS'} >= {CMA_TARGET:g}x); optimizer's own time {own_ratio:.1f}x")
+            rows.append({"problem": name, "dim": dim, **{f"{k}_{q}": v for k, d in sides.items() for q, v in d.items()},
+                         "ratio": ratio, "own_ratio": own_ratio, "target": f">= {CMA_TARGET:g}x", "met": met})
+    return rows, ok
+
+
+def tree_snapshot() -> set[str]:
+    """Entries of the repository's top level and scripts/ (where a peer writing into its cwd would land)."""
+    return {p.name for p in ROOT.iterdir()} | {f"scripts/{p.name}" for p in (ROOT / "scripts").iterdir()}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=5, help="runs per figure for ours and pyswarms (median)")
     ap.add_argument("--peer-repeats", type=int, default=3, help="runs per figure for mealpy (median)")
     ap.add_argument("--json", type=Path, default=None, help="also write all figures to this JSON file")
+    ap.add_argument("--cma-repeats", type=int, default=3, help="runs per figure for cmaes and pycma (median)")
     args = ap.parse_args()
-    if args.repeats < 1 or args.peer_repeats < 1:
-        ap.error("--repeats and --peer-repeats must be >= 1")
+    if args.repeats < 1 or args.peer_repeats < 1 or args.cma_repeats < 1:
+        ap.error("--repeats, --peer-repeats and --cma-repeats must be >= 1")
+    before = tree_snapshot()
 
     try:
         py = peers_python()
@@ -118,7 +247,9 @@ def main() -> int:
         return 2
     cfg = {"dim": DIM, "pop_size": POP, "iterations": ITERS, "repeats": args.peer_repeats,
            "pyswarms_repeats": args.repeats, "mealpy_algorithms": ["pso", "woa", "aoa"]}
-    proc = subprocess.run([str(py), str(PEER_SCRIPT), json.dumps(cfg)], capture_output=True, text=True)
+    with tempfile.TemporaryDirectory(prefix="uavplan-peers-") as scratch:  # pyswarms writes report.log in the cwd
+        proc = subprocess.run([str(py), str(PEER_SCRIPT), json.dumps(cfg)], capture_output=True, text=True,
+                              cwd=scratch)
     if proc.returncode != 0:
         print(proc.stderr, file=sys.stderr)
         print("error: the peer timings failed", file=sys.stderr)
@@ -176,9 +307,17 @@ def main() -> int:
         sdscho = {"cpu_ms": ms, "wall_ms": 1e3 * wall, "target_ms": SDSCHO_TARGET_MS, "met": met}
         print(f"sdscho    sphere         {ms:8.1f} ms CPU per run, {1e3 * wall:.1f} ms wall "
               f"(target < {SDSCHO_TARGET_MS:g} ms: {'ok' if met else 'MISS'})")
+    cma_rows, cma_ok = cma_section(args.cma_repeats)
+    ok &= cma_ok
     print("all targets met" if ok else "some targets MISSED (see the table)")
     if args.json is not None:
-        args.json.write_text(json.dumps({"rows": rows, "sdscho": sdscho, "peers": peers["versions"]}, indent=2))
+        args.json.write_text(json.dumps({"rows": rows, "sdscho": sdscho, "cma": cma_rows,
+                                         "peers": peers["versions"]}, indent=2))
+    left = sorted(tree_snapshot() - before - ({str(args.json)} if args.json else set()))
+    if left:
+        print(f"error: the benchmark left files in the tree: {', '.join(left)}", file=sys.stderr)
+        return 1
+    print("working tree: no files left behind")
     return 0
 
 
