@@ -98,6 +98,7 @@ def _usage(message: str) -> SystemExit:
 def _prepare(args):
     """Check every argument before any work: -> (scenario, problem). Raises SystemExit(one line)."""
     import uavplan_env as ue
+    from uavplan_env.problem import DEFAULT_ENCODING, ENCODINGS
     from uavplan_env.render import GIF_FPS
 
     for name in ("seed", "pop_size", "iterations", "max_evals", "fps"):   # argparse types check these for the CLI
@@ -123,8 +124,6 @@ def _prepare(args):
         sc = ue.load_scenario(args.scenario)
     except ue.ScenarioError as exc:
         raise _usage(f"argument --scenario: {exc}") from None
-    from uavplan_env.problem import DEFAULT_ENCODING, ENCODINGS
-
     if args.encoding is None:
         args.encoding = DEFAULT_ENCODING
     if args.encoding not in ENCODINGS:
