@@ -74,6 +74,8 @@ def _nevergrad_numpy24_shim() -> None:
 class _UnitBoxAdapter(Optimizer):
     """Shared mapping between the unit cube the libraries search and the box."""
 
+    schedule_by_iteration: ClassVar[bool] = False  # max_iter only caps the run
+
     def _to_box(self, U: np.ndarray) -> np.ndarray:
         X = self.lower + np.asarray(U, dtype=float) * (self.upper - self.lower)
         return np.minimum(np.maximum(X, self.lower, out=X), self.upper, out=X)

@@ -128,6 +128,9 @@ class Optimizer:
 
     name: ClassVar[str] = "base"
     default_params: ClassVar[dict[str, Any]] = {}
+    # True when constants follow a schedule over max_iter (PSO's inertia, SCHO's phases, AOA's MOA):
+    # then max_iter shapes the search; False when it is only a cap (CMA-ES and the library adapters)
+    schedule_by_iteration: ClassVar[bool] = True
 
     def __init__(
         self,

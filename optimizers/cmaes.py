@@ -211,6 +211,7 @@ class CMAES(Optimizer):
     """
 
     name: ClassVar[str] = "cmaes"
+    schedule_by_iteration: ClassVar[bool] = False  # max_iter only caps the generations
     default_params: ClassVar[dict[str, Any]] = {
         "x0": None, "sigma0": 0.3, "restarts": 0, "incpopsize": 2, "active": True,
         "tolfun": 1e-11, "tolfunhist": 1e-12, "tolx": 1e-11, "tolconditioncov": 1e14,

@@ -156,6 +156,8 @@ class MetaheuristicAgent:
         the budget binds and
         iteration-scheduled constants (PSO's inertia w_max -> w_min, SCHO's phases, AOA's MOA/MOP)
         run (almost) their whole schedule within it instead of freezing near their start values.
+        Algorithms without such a schedule (``schedule_by_iteration = False``: cmaes, pycma,
+        ngopt) get ``max_iter = budget``, a cap that never binds before the budget.
     space : "world" (default) or "normalized"
         Search the world box, or the env's [-1, 1] action box directly.
     **params
@@ -188,7 +190,12 @@ class MetaheuristicAgent:
         budget = min(self.budget, arena.remaining)
         # one iteration more than fits: the budget binds (every evaluation is used) and the
         # schedule ends within one iteration of its end
-        max_iter = self.max_iter or 1 + matched_max_iter(self.algorithm, lo, hi, self.pop_size, budget, **self.params)
+        if self.max_iter:
+            max_iter = self.max_iter
+        elif not optimizers.get(self.algorithm).schedule_by_iteration:
+            max_iter = budget  # max_iter only caps the run (CMA-ES, pycma, NGOpt): the budget binds
+        else:
+            max_iter = 1 + matched_max_iter(self.algorithm, lo, hi, self.pop_size, budget, **self.params)
         opt = optimizers.create(self.algorithm, lo, hi, pop_size=self.pop_size, max_iter=max_iter, seed=seed,
                                 max_evals=budget, **self.params)
         while not opt.done:
