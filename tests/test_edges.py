@@ -210,3 +210,13 @@ def test_closed_pipe_ends_quietly(tmp_path):
     proc.wait(timeout=120)
     assert "Traceback" not in err and "BrokenPipeError" not in err
     assert proc.returncode in (0, 141)           # 0 when everything fitted in the pipe buffer first
+
+
+def test_every_long_running_command_can_drop_its_progress_bar():
+    from baselines.cli import build_parser
+
+    parser = build_parser()
+    for argv in (["plan", "--no-progress"], ["plan", "--quiet"], ["bench", "functions", "--no-progress"],
+                 ["bench", "single", "--quiet"], ["train", "--algo", "ppo", "--out", "x", "--no-progress"]):
+        args = parser.parse_args(argv)
+        assert getattr(args, "quiet", False) or getattr(args, "no_progress", False), argv
