@@ -156,8 +156,7 @@ def test_save_html_is_self_contained_with_the_scene(tmp_path):
     assert kinds.count("surface") == 1 + len(sc.radars) + len(sc.nofly)
     lines = [t for t in traces if t["type"] == "scatter3d" and t.get("mode") == "lines"]
     assert len(lines) == 2 * sc.n_uav and lines[0]["name"] == "straight: UAV 1"
-    browser = next((b for b in ("/usr/bin/chromium", shutil.which("chromium") or "", shutil.which("chromium-browser") or "")
-                    if b and shutil.os.path.exists(b)), None)
+    browser = next(filter(None, (shutil.which(b) for b in ("/usr/bin/chromium", "chromium", "chromium-browser"))), None)
     if browser is None:
         return                                                        # no browser here: the structure is the test
     dom = subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
