@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 # torch==2.13.0 is pinned in the `rl` extra: a plain `torch` would pull a multi-GB CUDA build.
-EXTRAS ?= rl,ray,dev,cma,nevergrad,viz
+EXTRAS ?= rl,ray,dev,cma,nevergrad,viz,zoo,marl
 
 .PHONY: demo test test-slow venv bench-cost bench-optimizers bench-env figures clean
 
@@ -13,6 +13,7 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[$(EXTRAS)]'
+	case ',$(EXTRAS),' in *,marl,*) $(BIN)/python -m pip install --quiet --no-deps benchmarl==1.5.2 ;; esac  # see the marl extra
 	touch $(STAMP)
 
 venv: $(STAMP)

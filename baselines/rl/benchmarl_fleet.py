@@ -1,0 +1,233 @@
+"""BenchMARL on the fleet: a task for the PettingZoo fleet envs, and MAPPO / IPPO runs on it.
+
+BenchMARL (``pip install -e '.[marl]'`` then ``pip install --no-deps benchmarl==1.5.2``, see
+pyproject.toml) trains multi-agent algorithms on TorchRL envs. :class:`UAVFleetTask` adds our
+two fleet ids as BenchMARL tasks; each env is ``uavplan_env.multi_uav_v0.parallel_env`` through
+TorchRL's ``PettingZooWrapper`` (one group ``"uav"``, continuous actions, the env's ``state()`` for
+centralised critics)::
+
+    from benchmarl.algorithms import MappoConfig
+    from benchmarl.experiment import Experiment, ExperimentConfig
+    from benchmarl.models import MlpConfig
+    from baselines.rl.benchmarl_fleet import UAVFleetTask
+
+    task = UAVFleetTask.MULTI_UAV_PATH.get_task({"scenario": "paper-three"})
+    Experiment(task=task, algorithm_config=MappoConfig.get_from_yaml(), model_config=MlpConfig.get_from_yaml(),
+               critic_model_config=MlpConfig.get_from_yaml(), seed=0, config=ExperimentConfig.get_from_yaml()).run()
+
+:func:`train_benchmarl` is that with our settings (``uavplan train --algo mappo|ippo``): gamma 1
+(the return is -cost), rewards divided by the scenario's ``penalty`` while training (one
+violation ~ 1 reward unit; the curves and reports are converted back to raw cost), a CSV of the
+finished training episodes' fleet costs against env steps, and the greedy policy's path flown
+again in our env and re-scored (:func:`baselines.rl.rollout.fly`). One env step is one fleet step
+(every UAV places a waypoint): one cost evaluation, as in ``bench versus``.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from benchmarl.environments.common import Task
+from benchmarl.environments.pettingzoo.common import PettingZooClass
+from benchmarl.experiment.callback import Callback
+
+from baselines.rl.rollout import Flight, fly, replay
+from uavplan_env.registration import FLEET, make
+
+__all__ = ["ALGORITHMS", "EpisodeLog", "UAVFleetClass", "UAVFleetTask", "greedy_flight", "task_for", "train_benchmarl"]
+
+#: ``uavplan train --algo`` names -> BenchMARL algorithm config classes (names in benchmarl.algorithms)
+ALGORITHMS = {"mappo": "MappoConfig", "ippo": "IppoConfig"}
+
+_IDS = {"MULTI_UAV_PATH": FLEET.sequential, "MULTI_UAV_PATH_ONE_SHOT": FLEET.oneshot}
+
+
+class UAVFleetClass(PettingZooClass):
+    """BenchMARL task class of the fleet envs; ``config`` holds the env's keyword arguments
+    (:class:`uavplan_env.envs.config.EnvConfig` fields), plus optional ``reward_scale``."""
+
+    @property
+    def env_id(self) -> str:
+        return _IDS[self.name]
+
+    def env_kwargs(self) -> dict[str, Any]:
+        return {k: v for k, v in self.config.items() if k != "reward_scale"}
+
+    def get_env_fun(self, num_envs: int, continuous_actions: bool, seed: int | None, device) -> Callable:
+        from torchrl.envs import PettingZooWrapper
+
+        kwargs = copy.deepcopy(self.env_kwargs())
+        env_id = self.env_id
+
+        def make_env():
+            return PettingZooWrapper(env=make(env_id, **kwargs), use_mask=False, categorical_actions=False,
+                                     return_state=True, seed=seed, device=device)
+
+        return make_env
+
+    def supports_continuous_actions(self) -> bool:
+        return True
+
+    def supports_discrete_actions(self) -> bool:
+        return False
+
+    def has_state(self) -> bool:
+        return True
+
+    def has_render(self, env) -> bool:
+        return False
+
+    def max_steps(self, env) -> int:
+        probe = make(self.env_id, **self.env_kwargs())
+        return probe.episode_length
+
+    def get_env_transforms(self, env) -> list:
+        scale = self.config.get("reward_scale")
+        if scale is None:
+            return []
+        from torchrl.envs import RewardScaling
+
+        return [RewardScaling(loc=0.0, scale=float(scale), in_keys=[("uav", "reward")])]
+
+    @staticmethod
+    def env_name() -> str:
+        return "uavplan"
+
+
+class UAVFleetTask(Task):
+    """The fleet ids as BenchMARL tasks: ``MULTI_UAV_PATH`` (``uavplan/MultiUAVPath-v0``, one
+    waypoint per UAV and step) and ``MULTI_UAV_PATH_ONE_SHOT`` (``uavplan/MultiUAVPathOneShot-v0``)."""
+
+    MULTI_UAV_PATH = None
+    MULTI_UAV_PATH_ONE_SHOT = None
+
+    @staticmethod
+    def associated_class():
+        return UAVFleetClass
+
+
+def task_for(env_id: str, env_kwargs: dict[str, Any] | None = None, reward_scale: float | None = None) -> UAVFleetClass:
+    """The BenchMARL task of a fleet env id with these env kwargs."""
+    name = {v: k for k, v in _IDS.items()}.get(env_id)
+    if name is None:
+        raise ValueError(f"BenchMARL trains the fleet ids only ({', '.join(FLEET.ids)}), got {env_id!r}")
+    config = dict(env_kwargs or {})
+    if reward_scale is not None:
+        config["reward_scale"] = float(reward_scale)
+    return UAVFleetTask[name].get_task(config)
+
+
+class EpisodeLog(Callback):
+    """Appends each batch's finished fleet episodes (env steps so far, raw fleet cost) to a CSV."""
+
+    def __init__(self, path: Path, reward_scale: float):
+        super().__init__()
+        self.path = Path(path)
+        self.unscale = 1.0 / reward_scale
+        self.frames = 0
+        with open(self.path, "w", newline="", encoding="utf-8") as fh:
+            csv.writer(fh).writerow(["env_steps", "fleet_cost"])
+
+    def on_batch_collected(self, batch) -> None:
+        done = batch["next", "done"].squeeze(-1)  # (envs, T)
+        ret = batch["next", "uav", "episode_reward"].sum(dim=-2).squeeze(-1)  # (envs, T): summed over the UAVs
+        self.frames += int(batch.numel())
+        costs = (-ret[done] * self.unscale).double().numpy()
+        with open(self.path, "a", newline="", encoding="utf-8") as fh:
+            csv.writer(fh).writerows([[self.frames, f"{c:.9g}"] for c in costs])
+
+
+def greedy_flight(experiment, task: UAVFleetClass, seed: int) -> Flight:
+    """The trained policy's deterministic path, flown again in our fleet env and re-scored."""
+    import torch
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    env = task.get_env_fun(1, True, seed, "cpu")()
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        td = env.rollout(task.max_steps(env), policy=experiment.policy, auto_reset=True)
+    env.close()
+    actions = td["uav", "action"].double().numpy()  # (T, M, A)
+    raw = make(task.env_id, **task.env_kwargs())
+    try:
+        return fly(raw, replay(actions), seed)
+    finally:
+        raw.close()
+
+
+def train_benchmarl(algo: str, env_id: str = FLEET.sequential, frames: int = 100_000, seed: int = 0,
+                    out: str | Path = "out/benchmarl", env_kwargs: dict[str, Any] | None = None,
+                    frames_per_batch: int = 2_000, n_envs: int = 10, minibatch_size: int = 400,
+                    minibatch_iters: int = 20, lr: float = 3e-4, hidden: tuple[int, ...] = (64, 64),
+                    threads: int | None = 1) -> dict[str, Any]:
+    """Train BenchMARL's ``algo`` (``mappo`` or ``ippo``) on a fleet id for ``frames`` env steps.
+
+    Writes into ``out``: ``episodes.csv`` (env steps, fleet cost of every finished training
+    episode), ``run.json`` (settings, versions, the greedy flight's cost/feasibility/return) and
+    BenchMARL's own CSV logs. Returns the ``run.json`` record.
+    """
+    import benchmarl
+    import torch
+    import torchrl
+    from benchmarl import algorithms
+    from benchmarl.experiment import Experiment, ExperimentConfig
+    from benchmarl.models import MlpConfig
+
+    from baselines.rl.train import set_torch_threads
+
+    if algo not in ALGORITHMS:
+        raise ValueError(f"unknown BenchMARL algorithm {algo!r}; allowed: {', '.join(ALGORITHMS)}")
+    if isinstance(frames, bool) or int(frames) < frames_per_batch:
+        raise ValueError(f"frames must be an integer >= frames_per_batch ({frames_per_batch}), got {frames!r}")
+    set_torch_threads(threads)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    kw = dict(env_kwargs or {})
+    scenario = make(env_id, **kw).unwrapped.scenario
+    reward_scale = 1.0 / float(scenario.penalty)
+    task = task_for(env_id, kw, reward_scale)
+
+    cfg = ExperimentConfig.get_from_yaml()
+    cfg.gamma = 1.0  # the undiscounted return is -cost
+    cfg.lr = lr
+    cfg.max_n_frames = int(frames)
+    cfg.on_policy_collected_frames_per_batch = int(frames_per_batch)
+    cfg.on_policy_n_envs_per_worker = int(n_envs)
+    cfg.on_policy_minibatch_size = int(minibatch_size)
+    cfg.on_policy_n_minibatch_iters = int(minibatch_iters)
+    cfg.evaluation = False  # we fly the greedy policy ourselves, in our env, re-scored
+    cfg.render = False
+    cfg.loggers = ["csv"]
+    cfg.create_json = False
+    cfg.checkpoint_at_end = False
+    cfg.save_folder = str(out)
+    model = MlpConfig.get_from_yaml()
+    model.num_cells = list(hidden)
+    algorithm = getattr(algorithms, ALGORITHMS[algo]).get_from_yaml()
+    log = EpisodeLog(out / "episodes.csv", reward_scale)
+    t0 = time.perf_counter()
+    experiment = Experiment(task=task, algorithm_config=algorithm, model_config=model,
+                            critic_model_config=copy.deepcopy(model), seed=int(seed), config=cfg, callbacks=[log])
+    experiment.run()
+    seconds = time.perf_counter() - t0
+    flight = greedy_flight(experiment, task, int(seed))
+    record = {
+        "algo": algo, "env_id": env_id, "env_kwargs": {k: (v if isinstance(v, (int, float, str, bool)) else repr(v))
+                                                      for k, v in kw.items()},
+        "seed": int(seed), "frames": int(experiment.total_frames), "seconds": round(seconds, 1),
+        "settings": {"frames_per_batch": frames_per_batch, "n_envs": n_envs, "minibatch_size": minibatch_size,
+                     "minibatch_iters": minibatch_iters, "lr": lr, "hidden": list(hidden), "gamma": 1.0,
+                     "reward_scale": reward_scale},
+        "policy_cost": flight.cost, "policy_feasible": flight.feasible, "policy_reason": flight.reason,
+        "policy_return": flight.return_, "gap": flight.gap,
+        "versions": {"benchmarl": benchmarl.__version__, "torchrl": torchrl.__version__, "torch": torch.__version__},
+    }
+    (out / "run.json").write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+    np.save(out / "policy_waypoints.npy", flight.waypoints)
+    return record
