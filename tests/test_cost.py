@@ -374,7 +374,7 @@ def test_samples_returned_on_request():
 # ---------------------------------------------------------------------- PlanningProblem
 def test_planning_problem_bounds_and_codec():
     sc = ue.load_scenario("paper-three")
-    prob = ue.PlanningProblem(sc)
+    prob = ue.PlanningProblem(sc, encoding="free")
     assert prob.dim == 3 * 10 * 3
     assert prob.lower.shape == prob.upper.shape == (prob.dim,)
     np.testing.assert_array_equal(prob.lower.reshape(3, 10, 3)[..., 2], sc.z_range[0])

@@ -100,7 +100,7 @@ def test_one_shot_rewards_are_the_per_uav_costs():
     rng = np.random.default_rng(2)
     acts = {a: rng.uniform(-1, 1, 3 * K).astype(np.float32) for a in env.possible_agents}
     rewards, infos, _ = rollout(env, [acts])
-    prob = ue.PlanningProblem(env.scenario)
+    prob = ue.PlanningProblem(env.scenario, encoding="free")
     X = np.concatenate([acts[a] for a in env.possible_agents]).astype(np.float64)
     X = prob.lower + (X + 1) / 2 * (prob.upper - prob.lower)
     res = prob.evaluate(X[None])

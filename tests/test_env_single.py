@@ -94,7 +94,7 @@ def test_one_shot_reward_is_minus_cost_of_decoded_path(action, seed):
     env = gym.make("uavplan/UAVPathOneShot-v0", n_waypoints=K)
     a = np.array(action, dtype=np.float32)
     _, rewards, infos, flags = rollout(env, [a], seed=seed)
-    prob = ue.PlanningProblem(env.unwrapped.scenario)
+    prob = ue.PlanningProblem(env.unwrapped.scenario, encoding="free")
     X = prob.lower + (a.astype(np.float64) + 1.0) / 2.0 * (prob.upper - prob.lower)
     np.testing.assert_allclose(infos[-1]["waypoints"], prob.decode(X)[0, 0], rtol=0, atol=1e-12)
     res = prob.evaluate(X[None])
@@ -118,7 +118,7 @@ def test_each_reward_is_the_drop_of_the_completed_path_cost():
 def test_zero_actions_fly_the_problems_straight_line_and_pay_once():
     env = gym.make("uavplan/UAVPath-v0", n_waypoints=K)
     _, rewards, infos, _ = rollout(env, np.zeros((K, 3), dtype=np.float32), seed=0)
-    prob = ue.PlanningProblem(env.unwrapped.scenario)
+    prob = ue.PlanningProblem(env.unwrapped.scenario, encoding="free")
     line = prob.straight_line()[0]
     np.testing.assert_allclose(infos[-1]["waypoints"], line, rtol=0, atol=1e-12)
     cost = rescore(env, line)
@@ -256,7 +256,7 @@ def test_reason_codes_are_the_category_bits():
         reason_codes(np.array(["", "nope"]))
     # the code of every result string the cost model emits on a random population
     sc = ue.load_scenario("dense-threats")
-    prob = ue.PlanningProblem(sc)
+    prob = ue.PlanningProblem(sc, encoding="free")
     X = prob.lower + np.random.default_rng(0).random((64, prob.dim)) * (prob.upper - prob.lower)
     res = prob.evaluate(X)
     codes = reason_codes(res.reason)

@@ -241,3 +241,36 @@ def test_corridor_encoding_round_trip_and_straight_line():
 def test_unknown_encoding_is_one_clear_error():
     with pytest.raises(ValueError, match=r"encoding: got 'polar'; allowed: 'free' \| 'corridor'"):
         ue.PlanningProblem("paper-single", encoding="polar")
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), name=st.sampled_from(["paper-single", "paper-three", "crossing-fleet"]))
+def test_corridor_paths_never_loop(seed, name):
+    # stations advance along each start-goal axis, so the spline does too (variation
+    # diminishing): the horizontal progress along the axis never decreases, for ANY vector in the box
+    sc = ue.load_scenario(name)
+    prob = ue.PlanningProblem(sc, encoding="corridor")
+    X = np.random.default_rng(seed).uniform(prob.lower, prob.upper, (8, prob.dim))
+    S = prob.evaluate(X, return_samples=True).samples
+    axis = (sc.goals - sc.starts)[:, :2]
+    along = np.einsum("pusk,uk->pus", S[..., :2] - sc.starts[None, :, None, :2], axis)
+    assert np.all(np.diff(along, axis=-1) >= -1e-9)
+
+
+@pytest.mark.parametrize("algorithm", ["pso", "sdscho"])
+def test_planned_paths_fly_within_the_limits(algorithm):
+    # what `uavplan plan` does, at a small budget: the default encoding, seed 0; the best path is
+    # feasible, so within the climb and turn limits, and it makes steady progress to the goal
+    import optimizers
+
+    sc = ue.load_scenario("paper-single")
+    prob = ue.PlanningProblem(sc)
+    assert prob.encoding == "corridor"
+    best = optimizers.minimize(prob.objective, prob.lower, prob.upper, algorithm=algorithm, seed=0,
+                               pop_size=30, max_iter=100)
+    res = prob.evaluate(best.x[None], return_samples=True)
+    assert res.feasible[0], res.reason[0]
+    assert res.max_climb_deg[0, 0] <= sc.climb_max_deg and res.max_turn_deg[0, 0] <= sc.theta_max_deg
+    along = (res.samples[0, 0, :, :2] - sc.starts[0, :2]) @ (sc.goals - sc.starts)[0, :2]
+    assert np.all(np.diff(along) >= 0)
+    assert res.path_length[0, 0] < 1.5 * np.linalg.norm(sc.goals - sc.starts)

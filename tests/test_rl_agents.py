@@ -100,7 +100,7 @@ def test_arena_evaluate_scores_the_decoded_paths_with_one_vector_step():
     with cost_rows() as calls:
         costs = arena.evaluate(A)
     assert calls["rows"] == 13 and arena.spent == 13
-    prob = ue.PlanningProblem(arena.scenario)
+    prob = ue.PlanningProblem(arena.scenario, encoding="free")
     X = prob.lower + (A + 1.0) / 2.0 * (prob.upper - prob.lower)  # the documented affine map
     np.testing.assert_allclose(costs, prob.objective(X), rtol=1e-12)
     assert arena.ledger.best == pytest.approx(costs.min(), rel=1e-15)
@@ -130,7 +130,7 @@ def test_next_step_autoreset_steps_are_not_charged():
 def test_flight_reproduces_any_path_and_return_is_minus_cost(scenario):
     fam = SINGLE if scenario == "paper-single" else FLEET
     arena = Arena(fam.sequential, 5, scenario=scenario)
-    prob = ue.PlanningProblem(arena.scenario)
+    prob = ue.PlanningProblem(arena.scenario, encoding="free")
     rng = np.random.default_rng(7)
     for _ in range(3):
         X = prob.lower + rng.random(prob.dim) * (prob.upper - prob.lower)  # anywhere in the box
@@ -174,7 +174,7 @@ def test_metaheuristic_agent_equals_the_optimizer_on_the_planning_problem(algori
     from baselines.rl.agents import matched_max_iter
 
     res = play(MetaheuristicAgent(algorithm, 300), "uavplan/UAVPath-v0", seed=4)
-    prob = ue.PlanningProblem(ue.load_scenario("paper-single"))
+    prob = ue.PlanningProblem(ue.load_scenario("paper-single"), encoding="free")
     t = 1 + matched_max_iter(algorithm, prob.lower, prob.upper, 30, 300)
     ref = optimizers.minimize(prob.objective, prob.lower, prob.upper, algorithm=algorithm, pop_size=30, max_iter=t,
                               max_evals=300, seed=4)
@@ -184,7 +184,7 @@ def test_metaheuristic_agent_equals_the_optimizer_on_the_planning_problem(algori
 def test_matched_max_iter_fits_the_budget_exactly():
     from baselines.rl.agents import matched_max_iter
 
-    prob = ue.PlanningProblem(ue.load_scenario("paper-single"))
+    prob = ue.PlanningProblem(ue.load_scenario("paper-single"), encoding="free")
     assert matched_max_iter("pso", prob.lower, prob.upper, 30, 3000) == 100  # N per iteration
     # SDSCHO: N for iteration 1, then 3N (greedy segment guidance + dynamic partition): 30 + 33 * 90 = 3000
     assert matched_max_iter("sdscho", prob.lower, prob.upper, 30, 3000) == 34

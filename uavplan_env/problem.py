@@ -29,7 +29,7 @@ from uavplan_env.scenario import Scenario, load_scenario
 __all__ = ["DEFAULT_ENCODING", "ENCODINGS", "PlanningProblem"]
 
 ENCODINGS = ("free", "corridor")
-DEFAULT_ENCODING = "free"
+DEFAULT_ENCODING = "corridor"
 
 
 class PlanningProblem:

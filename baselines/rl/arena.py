@@ -85,7 +85,7 @@ class Arena:
         self.n_uav = int(np.asarray(self.scenario.starts).shape[0])
         self.n_waypoints = int(self.scenario.n_waypoints)
         self.action_dim = self.n_uav * self.n_waypoints * 3
-        prob = ue.PlanningProblem(self.scenario)
+        prob = ue.PlanningProblem(self.scenario, encoding="free")   # the one-shot env acts in x, y, z
         self.lower = np.array(prob.lower, dtype=np.float64)  # the one-shot action's world box
         self.upper = np.array(prob.upper, dtype=np.float64)
         #: the kwargs every env of this arena is made with (the scenario resolved)

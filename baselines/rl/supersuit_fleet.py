@@ -119,7 +119,7 @@ class FleetOneShotVector(gym.vector.VectorEnv):
         self.num_envs = int(num_envs)
         self.scenario = self._env.scenario
         agent = self._env.possible_agents[0]
-        problem = ue.PlanningProblem(self.scenario)
+        problem = ue.PlanningProblem(self.scenario, encoding="free")   # the one-shot env acts in x, y, z
         self._decoder = OneShotDecoder(problem)
         self._cost = ue.PathCost(self.scenario)
         self._dim = int(problem.dim)

@@ -63,7 +63,7 @@ def scenario_models(sc, layout: tuple[int, float, int], n_uav: int):
     import uavplan_env as ue
 
     cost = ue.PathCost(sc)
-    problem = ue.PlanningProblem(sc, cost=cost)
+    problem = ue.PlanningProblem(sc, cost=cost, encoding="free")   # env actions move x, y, z per waypoint
     return cost, problem, ObservationBuilder(sc, cost, *layout, n_uav=n_uav)
 
 
