@@ -30,7 +30,7 @@ on its two cores inflate wall-clock times of whichever side happens to run durin
 codes timed are single-threaded at these sizes, so CPU time is the run time on an idle core. Wall
 times are printed beside them. Both sides of each ratio are measured in the same run.
 
-Usage: ``python scripts/bench_optimizers.py [--repeats N] [--peer-repeats M] [--json PATH]``.
+Usage: ``python scripts/bench_optimizers.py [--repeats N] [--peer-repeats M] [--cma-repeats K] [--json PATH]``.
 Exit status 0 also when a target is missed (the table says so); 1 when the run left files in the
 tree; 2 when the peers cannot be set up.
 """
@@ -72,18 +72,20 @@ def schwefel_2_26(X):
 FUNCS = {"sphere": (sphere, 100.0), "schwefel_2_26": (schwefel_2_26, 500.0)}
 
 
-def peers_python() -> Path:
-    """The peers venv's interpreter, creating the venv and installing the pins when needed."""
+def peers_python(scratch: str) -> Path:
+    """The peers venv's interpreter, creating the venv and installing the pins when needed.
+
+    Every command that imports a peer runs in ``scratch`` (pyswarms writes report.log on import)."""
     py = PEERS_VENV / "bin" / "python"
     check = "import mealpy, pyswarms, numpy; assert mealpy.__version__ == '3.0.3' and pyswarms.__version__ == '1.3.0'"
-    if py.exists() and subprocess.run([str(py), "-c", check], capture_output=True).returncode == 0:
+    if py.exists() and subprocess.run([str(py), "-c", check], capture_output=True, cwd=scratch).returncode == 0:
         return py
     print(f"setting up the peers environment in {PEERS_VENV} (mealpy 3.0.3, pyswarms 1.3.0, numpy<=1.26) ...",
           flush=True)
     base = getattr(sys, "_base_executable", sys.executable)
     subprocess.run([base, "-m", "venv", str(PEERS_VENV)], check=True)
     subprocess.run([str(py), "-m", "pip", "install", "--quiet", *PEER_PINS], check=True)
-    subprocess.run([str(py), "-c", check], check=True)
+    subprocess.run([str(py), "-c", check], check=True, cwd=scratch)
     return py
 
 
@@ -224,6 +226,14 @@ def cma_section(repeats: int) -> tuple[list[dict], bool]:
     return rows, ok
 
 
+def git_ignored(path: str) -> bool:
+    """True when git ignores ``path`` (e.g. .venv-peers/); False without git."""
+    try:
+        return subprocess.run(["git", "check-ignore", "-q", path], cwd=ROOT, capture_output=True).returncode == 0
+    except OSError:
+        return False
+
+
 def tree_snapshot() -> set[str]:
     """Entries of the repository's top level and scripts/ (where a peer writing into its cwd would land)."""
     return {p.name for p in ROOT.iterdir()} | {f"scripts/{p.name}" for p in (ROOT / "scripts").iterdir()}
@@ -240,16 +250,17 @@ def main() -> int:
         ap.error("--repeats, --peer-repeats and --cma-repeats must be >= 1")
     before = tree_snapshot()
 
+    scratch_dir = tempfile.TemporaryDirectory(prefix="uavplan-peers-")  # the peers' working directory
+    scratch = scratch_dir.name
     try:
-        py = peers_python()
+        py = peers_python(scratch)
     except (subprocess.CalledProcessError, OSError) as exc:
         print(f"error: cannot set up the peers environment {PEERS_VENV}: {exc}", file=sys.stderr)
         return 2
     cfg = {"dim": DIM, "pop_size": POP, "iterations": ITERS, "repeats": args.peer_repeats,
            "pyswarms_repeats": args.repeats, "mealpy_algorithms": ["pso", "woa", "aoa"]}
-    with tempfile.TemporaryDirectory(prefix="uavplan-peers-") as scratch:  # pyswarms writes report.log in the cwd
-        proc = subprocess.run([str(py), str(PEER_SCRIPT), json.dumps(cfg)], capture_output=True, text=True,
-                              cwd=scratch)
+    proc = subprocess.run([str(py), str(PEER_SCRIPT), json.dumps(cfg)], capture_output=True, text=True, cwd=scratch)
+    scratch_dir.cleanup()
     if proc.returncode != 0:
         print(proc.stderr, file=sys.stderr)
         print("error: the peer timings failed", file=sys.stderr)
@@ -313,7 +324,8 @@ def main() -> int:
     if args.json is not None:
         args.json.write_text(json.dumps({"rows": rows, "sdscho": sdscho, "cma": cma_rows,
                                          "peers": peers["versions"]}, indent=2))
-    left = sorted(tree_snapshot() - before - ({str(args.json)} if args.json else set()))
+    mine = None if args.json is None else args.json.resolve()
+    left = sorted(p for p in tree_snapshot() - before if not git_ignored(p) and (ROOT / p).resolve() != mine)
     if left:
         print(f"error: the benchmark left files in the tree: {', '.join(left)}", file=sys.stderr)
         return 1
