@@ -16,12 +16,11 @@ import yaml
 
 from baselines.rl import zoo
 
-pytest.importorskip("rl_zoo3")
-
 FAST = {"ppo": "uavplan/UAVPathOneShot-v0", "sac": "uavplan/UAVPath-v0", "td3": "uavplan/UAVPathOneShot-v0"}
 
 
 def run_zoo(algo: str, env_id: str, tmp_path, steps: int = 300):
+    pytest.importorskip("rl_zoo3")
     cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", algo, "--env", env_id, "--gym-packages", "uavplan_env",
            "--conf-file", str(zoo.hyperparams_path(algo)), "-n", str(steps), "--seed", "0",
            "--log-folder", str(tmp_path), "--eval-freq", "-1", "--save-freq", "-1", "--verbose", "0"]
@@ -63,3 +62,19 @@ def test_fleet_entries_are_marked_as_not_zoo_runnable():
     assert all(text.index(f"{k}:") > marker for k in fleet)
     for entry in table.values():  # nothing rl-zoo3 would choke on: no names where it wants classes
         assert "activation_fn" not in (entry.get("policy_kwargs") or {})
+
+
+def test_tuned_fleet_entry_builds_shared_policy_ppo():
+    """ppo-fleet-tuned.yml (the searched entry of docs/results.md) is a valid ppo.yml-style entry."""
+    from baselines.rl.fleet_study import TUNED
+    from baselines.rl.train import make_env, make_model
+    from uavplan_env.registration import FLEET
+
+    hp = zoo.load_hyperparams("ppo", FLEET.sequential, {"n_envs": 1}, path=TUNED)
+    assert hp["gamma"] == 1.0 and "NOT" not in str(hp)
+    text = TUNED.read_text(encoding="utf-8")
+    assert "python -m baselines.rl.fleet_study search" in text and "not for rl-zoo3" in text
+    venv = make_env(FLEET.sequential, 1, seed=0, normalize=hp["normalize"], gamma=hp["gamma"])
+    model = make_model("ppo", venv, hp, seed=0, fleet=True)
+    assert model.n_steps == hp["n_steps"] and model.batch_size == hp["batch_size"]
+    venv.close()

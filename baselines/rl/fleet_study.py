@@ -1,0 +1,263 @@
+"""Do the multi-agent baselines fly? Shared-policy PPO, MAPPO and IPPO on ``paper-three``.
+
+    python -m baselines.rl.fleet_study search --out docs/data/rl-fleet      # PPO hyperparameter search
+    python -m baselines.rl.fleet_study train  --out docs/data/rl-fleet      # every algorithm x seed
+    python -m baselines.rl.fleet_study meta   --out docs/data/rl-fleet      # metaheuristics, same budget
+    python -m baselines.rl.fleet_study report --out docs/data/rl-fleet      # table + learning curves
+
+Every run is written to ``<out>/runs/<name>/`` as soon as it finishes and skipped when its
+``run.json`` exists, so an interrupted study resumes where it stopped. The budget is counted in
+**cost evaluations**: one fleet env step (every UAV places a waypoint, the fleet's potential is
+scored once) is one evaluation, as in ``bench versus``; the metaheuristics get the same number of
+one-shot fleet evaluations (:class:`baselines.rl.agents.MetaheuristicAgent`).
+
+* ``ppo``: SB3 PPO, one policy shared by the UAVs through SuperSuit (``uavplan train --algo ppo
+  --env uavplan/MultiUAVPath-v0``), hyperparameters from the search (``ppo-fleet-tuned.yml``);
+* ``mappo`` / ``ippo``: BenchMARL (centralised / independent critics) through TorchRL's
+  PettingZoo wrapper (:mod:`baselines.rl.benchmarl_fleet`).
+
+The search (``search``) is a seeded random search of :data:`SEARCH_SPACE` (``--trials`` trials of
+``--search-steps`` evaluations, seed 0), scored by the median fleet cost of the last fifth of
+the training episodes; the best entry is written to ``baselines/hyperparams/ppo-fleet-tuned.yml``
+(``--tuned``) and the table to ``<out>/ppo_search.csv``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from uavplan_env.registration import FLEET
+
+SCENARIO = "paper-three"
+ENV_ID = FLEET.sequential
+ALGOS = ("ppo", "mappo", "ippo")
+METAHEURISTICS = ("sdscho", "pso")
+TUNED = Path(__file__).resolve().parents[1] / "hyperparams" / "ppo-fleet-tuned.yml"
+
+#: the PPO search space (values drawn uniformly from each list)
+SEARCH_SPACE = {
+    "learning_rate": [1e-4, 3e-4, 1e-3],
+    "n_steps": [64, 128, 256],
+    "batch_size": [96, 192, 384],
+    "n_epochs": [5, 10],
+    "ent_coef": [0.0, 0.001, 0.01],
+    "gae_lambda": [0.9, 0.95, 1.0],
+    "clip_range": [0.1, 0.2, 0.3],
+    "net_arch": [[64, 64], [128, 128], [256, 256]],
+}
+
+
+def _write_json(path: Path, record: dict[str, Any]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(record, indent=2, default=float) + "\n", encoding="utf-8")
+    tmp.replace(path)  # atomic: a run.json is there only when the run is complete
+
+
+def _episodes_csv(path: Path, steps: np.ndarray, costs: np.ndarray) -> None:
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(["env_steps", "fleet_cost"])
+        w.writerows([[int(s), f"{c:.9g}"] for s, c in zip(steps, costs, strict=True)])
+
+
+def read_episodes(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    with open(path, encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    return np.array([int(r["env_steps"]) for r in rows]), np.array([float(r["fleet_cost"]) for r in rows])
+
+
+def run_ppo(out: Path, steps: int, seed: int, hyperparams: dict[str, Any] | None = None,
+            hyperparams_file: Path | None = None) -> dict[str, Any]:
+    """Shared-policy PPO for ``steps`` fleet steps; episodes.csv (env steps = fleet steps) + run.json."""
+    from baselines.rl.evaluate import evaluate_folder
+    from baselines.rl.train import read_monitor, train
+
+    hp = dict(hyperparams or {})
+    file = hyperparams_file if hyperparams_file is not None else None
+    from baselines.rl import zoo
+
+    entry = zoo.load_hyperparams("ppo", ENV_ID, hp, path=file)
+    n_uav = 3
+    res = train("ppo", ENV_ID, timesteps=steps * n_uav, seed=seed, out=out, hyperparams=hp, progress=False,
+                env_kwargs={"scenario": SCENARIO}, hyperparams_file=file, log_formats=("csv",))
+    fleet_steps, returns = read_monitor(out / "monitor")  # FleetMonitor: one row per fleet episode
+    _episodes_csv(out / "episodes.csv", fleet_steps, -returns)
+    ep = evaluate_folder(out, episodes=1, seed=seed)[0][0]
+    record = {"algo": "ppo", "env_id": ENV_ID, "scenario": SCENARIO, "seed": seed, "evaluations": int(fleet_steps[-1]),
+              "seconds": round(res.seconds, 1), "hyperparams": res.hyperparams, "policy_cost": ep.cost,
+              "policy_feasible": ep.feasible, "policy_reason": ep.reason, "policy_return": ep.return_, "gap": ep.gap,
+              "entry": {k: v for k, v in entry.items() if k != "policy_kwargs"}}
+    return record
+
+
+def run_marl(algo: str, out: Path, steps: int, seed: int) -> dict[str, Any]:
+    from baselines.rl.benchmarl_fleet import train_benchmarl
+
+    rec = train_benchmarl(algo, ENV_ID, frames=steps, seed=seed, out=out, env_kwargs={"scenario": SCENARIO})
+    rec["evaluations"] = rec["frames"]
+    rec["scenario"] = SCENARIO
+    return rec
+
+
+def _tail_score(path: Path) -> float:
+    _, costs = read_episodes(path)
+    k = max(1, len(costs) // 5)
+    return float(np.median(costs[-k:]))
+
+
+def search(args) -> None:
+    """Random search of SEARCH_SPACE for shared-policy PPO; writes the table and the tuned file."""
+    rng = np.random.default_rng(0)
+    out = Path(args.out)
+    rows = []
+    for t in range(args.trials):
+        hp = {k: v[int(rng.integers(len(v)))] for k, v in SEARCH_SPACE.items()}
+        net = hp.pop("net_arch")
+        hp["policy_kwargs"] = {"net_arch": net}
+        run = out / "search" / f"trial{t:02d}"
+        if not (run / "run.json").exists():
+            rec = run_ppo(run, args.search_steps, 0, hp)
+            _write_json(run / "run.json", rec)
+        rec = json.loads((run / "run.json").read_text())
+        score = _tail_score(run / "episodes.csv")
+        rows.append({"trial": t, **{k: v for k, v in hp.items() if k != "policy_kwargs"}, "net_arch": str(net),
+                     "tail_median_cost": round(score, 3), "policy_cost": round(rec["policy_cost"], 3),
+                     "policy_feasible": rec["policy_feasible"]})
+        print(f"trial {t}: {rows[-1]}", flush=True)
+    with open(out / "ppo_search.csv", "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    best = min(rows, key=lambda r: r["tail_median_cost"])
+    from baselines.rl import zoo
+
+    entry = zoo.load_hyperparams("ppo", ENV_ID)
+    for k in SEARCH_SPACE:
+        if k != "net_arch":
+            entry[k] = best[k]
+    entry["policy_kwargs"] = {"net_arch": yaml.safe_load(best["net_arch"])}
+    header = (f"# Shared-policy PPO on {ENV_ID} ({SCENARIO}), tuned by `python -m baselines.rl.fleet_study search "
+              f"--trials {args.trials} --search-steps {args.search_steps}`\n# (random search, seed 0; best of "
+              f"{args.trials} trials by the median fleet cost of the last fifth of the training episodes: trial "
+              f"{best['trial']}, see docs/data/rl-fleet/ppo_search.csv). Ours: a PettingZoo id, not for rl-zoo3.\n")
+    Path(args.tuned).write_text(header + yaml.safe_dump({ENV_ID: entry}, sort_keys=False), encoding="utf-8")
+    print(f"best trial {best['trial']} -> {args.tuned}")
+
+
+def train_all(args) -> None:
+    out = Path(args.out)
+    for seed in range(args.seed_from, args.seeds):
+        for algo in args.algos.split(","):
+            run = out / "runs" / f"{algo}-s{seed}"
+            if (run / "run.json").exists():
+                continue
+            print(f"training {algo} seed {seed} ({args.steps} evaluations)", flush=True)
+            if algo == "ppo":
+                rec = run_ppo(run, args.steps, seed, hyperparams_file=Path(args.tuned))
+            else:
+                rec = run_marl(algo, run, args.steps, seed)
+            _write_json(run / "run.json", rec)
+            print(f"  -> cost {rec['policy_cost']:.1f} feasible {rec['policy_feasible']}", flush=True)
+
+
+def meta(args) -> None:
+    from baselines.rl.agents import MetaheuristicAgent, play
+
+    out = Path(args.out)
+    for seed in range(args.seeds):
+        for name in METAHEURISTICS:
+            run = out / "runs" / f"{name}-s{seed}"
+            if (run / "run.json").exists():
+                continue
+            res = play(MetaheuristicAgent(name, args.steps), FLEET.oneshot, seed=seed, scenario=SCENARIO)
+            evals = np.arange(1, res.budget + 1)
+            keep = np.unique(np.r_[np.geomspace(1, res.budget, 200).astype(int), res.budget]) - 1
+            run.mkdir(parents=True, exist_ok=True)
+            _episodes_csv(run / "best_so_far.csv", evals[keep], res.curve[keep])
+            _write_json(run / "run.json", {"algo": name, "scenario": SCENARIO, "seed": seed,
+                                           "evaluations": res.evaluations, "seconds": round(res.seconds, 1),
+                                           "best": res.best, "policy_cost": res.flight.cost,
+                                           "policy_feasible": res.flight.feasible, "policy_reason": res.flight.reason,
+                                           "feasible_paths": res.feasible_paths, "gap": res.flight.gap})
+            print(f"{name} seed {seed}: {res.flight.cost:.1f} feasible {res.flight.feasible}", flush=True)
+
+
+def report(args) -> None:
+    """``summary.md`` (one row per algorithm) and ``learning_curves.png`` from the finished runs."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(args.out)
+    runs = [json.loads(p.read_text()) for p in sorted((out / "runs").glob("*/run.json"))]
+    lines = ["| algorithm | seeds | evaluations per seed | feasible fleets (final path) | final cost: median (min-max) | "
+             "best training-episode cost: median |", "| --- | --- | --- | --- | --- | --- |"]
+    fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
+    for algo in (*ALGOS, *METAHEURISTICS):
+        mine = [r for r in runs if r["algo"] == algo]
+        if not mine:
+            continue
+        costs = np.array([r["policy_cost"] for r in mine])
+        feas = sum(bool(r["policy_feasible"]) for r in mine)
+        best = []
+        curves = []
+        for r in mine:
+            run = out / "runs" / f"{algo}-s{r['seed']}"
+            if algo in METAHEURISTICS:
+                x, y = read_episodes(run / "best_so_far.csv")
+                best.append(float(y[-1]))
+                curves.append((x, y))
+            else:
+                x, y = read_episodes(run / "episodes.csv")
+                best.append(float(y.min()))
+                w = max(1, len(y) // 50)
+                med = np.array([np.median(y[max(0, i - w):i + 1]) for i in range(len(y))])
+                curves.append((x, med))
+        lines.append(f"| {algo} | {len(mine)} | {int(np.median([r['evaluations'] for r in mine])):,} | {feas} of {len(mine)} | "
+                     f"{np.median(costs):,.1f} ({costs.min():,.1f}-{costs.max():,.1f}) | {np.median(best):,.1f} |")
+        grid = np.linspace(1, max(c[0][-1] for c in curves), 200)
+        ys = np.array([np.interp(grid, x, y) for x, y in curves])
+        style = "--" if algo in METAHEURISTICS else "-"
+        label = f"{algo} (best so far)" if algo in METAHEURISTICS else f"{algo} (training episodes, rolling median)"
+        ax.plot(grid, np.median(ys, axis=0), style, label=label)
+        ax.fill_between(grid, ys.min(axis=0), ys.max(axis=0), alpha=0.15)
+    ax.set_yscale("log")
+    ax.set_xlabel("cost evaluations (fleet env steps)")
+    ax.set_ylabel("fleet cost (median over seeds, range shaded)")
+    ax.set_title(f"{SCENARIO}: multi-agent RL vs metaheuristics")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "learning_curves.png")
+    plt.close(fig)
+    (out / "summary.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    print("\n".join(lines))
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m baselines.rl.fleet_study", description=__doc__.splitlines()[0])
+    p.add_argument("step", choices=("search", "train", "meta", "report"))
+    p.add_argument("--out", default="docs/data/rl-fleet")
+    p.add_argument("--steps", type=int, default=50_000, help="cost evaluations (fleet env steps) per run")
+    p.add_argument("--seeds", type=int, default=3, help="seeds 0 .. SEEDS-1")
+    p.add_argument("--seed-from", type=int, default=0, help="train: start at this seed (split seeds over processes)")
+    p.add_argument("--algos", default=",".join(ALGOS))
+    p.add_argument("--trials", type=int, default=8)
+    p.add_argument("--search-steps", type=int, default=15_000)
+    p.add_argument("--tuned", default=str(TUNED))
+    args = p.parse_args(argv)
+    {"search": search, "train": train_all, "meta": meta, "report": report}[args.step](args)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
