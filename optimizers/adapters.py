@@ -15,7 +15,8 @@ every random number from the optimizer's ``numpy.random.Generator`` (no global s
   switched off; ours apply); ``restarts=N`` starts a new ``CMAEvolutionStrategy`` with ``popsize``
   times ``incpopsize`` and a uniformly drawn mean, the same IPOP rule as ``cmaes``. A truncated
   last generation (fewer evaluations left than ``popsize``) hands out only what remains and is
-  not told to pycma (its ``tell`` needs the whole generation, and the run is over).
+  not told to pycma (its ``tell`` needs the whole generation, and the run is over). ``dim`` must be
+  >= 2: pycma 4.6's std cap fails on a 1-D box ("not yet initialized (dimension needed)").
 * ``ngopt``: nevergrad's ``NGOpt`` on ``ng.p.Array(shape=(dim,), lower=0, upper=1)`` with
   ``budget = min(max_evals, pop_size * max_iter)`` and ``num_workers = pop_size``: each iteration
   asks ``pop_size`` candidates (fewer when the budget has fewer left), evaluates them in one
@@ -100,6 +101,9 @@ class PyCMA(_UnitBoxAdapter):
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self._cma = _import("pycma")
+        if self.dim < 2:  # its std cap (_stds_into_limits) raises "not yet initialized" on a 1-D box
+            raise ValueError("pycma: dim must be >= 2 (pycma 4.6's bound handling fails on a 1-D box); "
+                             "use cmaes for 1-D problems")
         check_cma_params(self)
         self.restart_log: list[dict[str, Any]] = []
 

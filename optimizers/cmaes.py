@@ -144,7 +144,7 @@ class CMAParameters:
         weights = np.zeros(lam)
         weights[:mu] = pos / pos.sum()
         neg_sum = -neg[neg < 0].sum()
-        if active and neg_sum > 0:
+        if active and neg_sum > 0 and cmu > 0:  # (cmu = 0 at lambda = 2: no rank-mu update to make active)
             mueff_neg = neg.sum() ** 2 / (neg**2).sum()
             alpha_mu = 1 + c1 / cmu
             alpha_mueff = 1 + 2 * mueff_neg / (mueff + 2)

@@ -21,7 +21,17 @@ import pytest
 import optimizers
 from optimizers import registry
 from optimizers.cmaes import CMAParameters, linquad_transform
-from reference.ref_testfuncs import BOX_HI, BOX_LO, Recorder, check_same_seed_in_box, far_corner, ranksum_p
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from reference.ref_testfuncs import (
+    BOX_HI,
+    BOX_LO,
+    Recorder,
+    check_box_and_budget,
+    check_same_seed_in_box,
+    far_corner,
+    ranksum_p,
+)
 
 SEEDS = 20
 N = 10
@@ -230,6 +240,15 @@ def test_ipop_restarts_double_the_population_and_keep_the_budget(name):
     assert single.nfev == log[0]["evaluations"] and opt.best_f <= single.fun
 
 
+@pytest.mark.parametrize("name", ["cmaes", "pycma"])
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_box_budget_and_best_for_random_boxes_sizes_and_nan_regions(name, data):
+    _need(name)
+    restarts = data.draw(st.integers(0, 2), label="restarts")
+    check_box_and_budget(name, data, min_pop=2, min_dim=2 if name == "pycma" else 1, restarts=restarts)
+
+
 def test_restart_budget_binds_mid_run():
     rec = Recorder(rastrigin)
     res = optimizers.minimize(rec, -5.12, 5.12, dim=3, algorithm="cmaes", max_iter=10**6, max_evals=1500, seed=2,
@@ -289,6 +308,11 @@ def test_bad_options_raise_one_clear_error(name):
             optimizers.create(name, -1.0, 1.0, dim=3, **{key: bad})
     with pytest.raises(ValueError, match=rf"{name}: pop_size must be >= 2"):
         optimizers.create(name, -1.0, 1.0, dim=3, pop_size=1)
+    if name == "pycma":
+        with pytest.raises(ValueError, match=r"pycma: dim must be >= 2"):
+            optimizers.create(name, -1.0, 1.0, dim=1)
+    else:
+        assert optimizers.minimize(shifted_sphere, -2.0, 2.0, dim=1, algorithm=name, max_iter=50).fun < 1e-6
 
 
 def test_ngopt_takes_no_options():

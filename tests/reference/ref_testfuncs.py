@@ -180,7 +180,7 @@ def oracle_finals(algorithm, ref, name, shift_seed, dim, pop, iters, seeds, para
     return np.array(fast), np.array(slow)
 
 
-def check_box_and_budget(algorithm, data, **params):
+def check_box_and_budget(algorithm, data, min_pop=1, min_dim=1, **params):
     """Property body (used with hypothesis): random box, sizes, budget and objective values.
 
     Every asked point lies in the box, ``nfev`` never exceeds ``max_evals`` (and equals it when
@@ -190,11 +190,11 @@ def check_box_and_budget(algorithm, data, **params):
 
     import optimizers
 
-    dim = data.draw(st.integers(1, 6), label="dim")
+    dim = data.draw(st.integers(min_dim, 6), label="dim")
     lo = np.array(data.draw(st.lists(st.floats(-1e3, 1e3), min_size=dim, max_size=dim), label="lower"))
     width = np.array(data.draw(st.lists(st.floats(1e-3, 1e3), min_size=dim, max_size=dim), label="width"))
     hi = lo + width
-    pop = data.draw(st.integers(1, 12), label="pop")
+    pop = data.draw(st.integers(min_pop, 12), label="pop")
     iters = data.draw(st.integers(1, 15), label="iters")
     budget = data.draw(st.one_of(st.none(), st.integers(1, 200)), label="max_evals")
     nan_share = data.draw(st.sampled_from([0.0, 0.3, 0.7, 1.0]), label="nan_share")
@@ -215,8 +215,8 @@ def check_box_and_budget(algorithm, data, **params):
     assert res.nfev == len(P)
     if budget is not None:
         assert res.nfev <= budget
-        if res.nit < iters:
-            assert res.nfev == budget
+        if res.nit < iters:  # ended early: on the budget, or on the algorithm's own criterion (CMA-ES)
+            assert res.nfev == budget or res.message.startswith(f"{algorithm}: stopped on")
     assert res.fun == np.inf or np.isfinite(res.fun)
     if np.isfinite(res.fun):
         assert np.all(res.x >= lo) and np.all(res.x <= hi)
