@@ -90,9 +90,10 @@ def seg_d2(wx, wy, wz, dx, dy, dz, dd):
 
 
 @njit(cache=True)
-def _fleet_one(p, C, cs, consts, pinv, S, length, height, curve, viol, depth, pair_viol, pair_depth,
+def _fleet_one(p, C, cs, consts, pinv, scratch, S, length, height, curve, viol, depth, pair_viol, pair_depth,
                max_climb, max_turn):
-    """Every raw quantity of fleet ``p`` (see cost.raw_numpy for the definitions)."""
+    """Every raw quantity of fleet ``p`` (see cost.raw_numpy for the definitions). ``scratch``
+    (4, n_dense): work space for the dense polyline (x, y, z) and its cumulative length."""
     P, U, nc, _ = C.shape
     n = S.shape[2]
     box = cs.check_box
@@ -103,25 +104,38 @@ def _fleet_one(p, C, cs, consts, pinv, S, length, height, curve, viol, depth, pa
     nseg = n - 1
     safe = cs.safe_separation
     safe2 = safe * safe
+    tan2 = cs.tan_climb_max * cs.tan_climb_max
     min_clear = cs.min_clearance
     first = cs.dense_first
     wts = cs.dense_weights
+    spans = cs.dense_spans
     M = first.shape[0]
-    dense = np.empty((M, 3))
-    cum = np.empty(M)
+    dxs = scratch[0]       # the dense polyline, one array per axis (contiguous loops vectorise)
+    dys = scratch[1]
+    dzs = scratch[2]
+    cum = scratch[3]
     seg = np.empty((U, nseg))
     for u in range(U):
         # ---- arc-length samples: dense spline, cumulative chord length, inverse interpolation
-        for i in range(M):
-            f0 = first[i]
-            for a in range(3):
-                dense[i, a] = (wts[i, 0] * C[p, u, f0, a] + wts[i, 1] * C[p, u, f0 + 1, a]
-                               + wts[i, 2] * C[p, u, f0 + 2, a] + wts[i, 3] * C[p, u, f0 + 3, a])
+        for b in range(spans.shape[0] - 1):     # rows of one span share their 4 control points
+            f0 = first[spans[b]]
+            c0x, c0y, c0z = C[p, u, f0, 0], C[p, u, f0, 1], C[p, u, f0, 2]
+            c1x, c1y, c1z = C[p, u, f0 + 1, 0], C[p, u, f0 + 1, 1], C[p, u, f0 + 1, 2]
+            c2x, c2y, c2z = C[p, u, f0 + 2, 0], C[p, u, f0 + 2, 1], C[p, u, f0 + 2, 2]
+            c3x, c3y, c3z = C[p, u, f0 + 3, 0], C[p, u, f0 + 3, 1], C[p, u, f0 + 3, 2]
+            for i in range(spans[b], spans[b + 1]):
+                w0 = wts[0, i]
+                w1 = wts[1, i]
+                w2 = wts[2, i]
+                w3 = wts[3, i]
+                dxs[i] = w0 * c0x + w1 * c1x + w2 * c2x + w3 * c3x
+                dys[i] = w0 * c0y + w1 * c1y + w2 * c2y + w3 * c3y
+                dzs[i] = w0 * c0z + w1 * c1z + w2 * c2z + w3 * c3z
         cum[0] = 0.0
         for i in range(1, M):     # chord lengths first (no carried dependency: vectorises) ...
-            ex = dense[i, 0] - dense[i - 1, 0]
-            ey = dense[i, 1] - dense[i - 1, 1]
-            ez = dense[i, 2] - dense[i - 1, 2]
+            ex = dxs[i] - dxs[i - 1]
+            ey = dys[i] - dys[i - 1]
+            ez = dzs[i] - dzs[i - 1]
             cum[i] = math.sqrt(ex * ex + ey * ey + ez * ez)
         for i in range(1, M):     # ... then their running sum
             cum[i] += cum[i - 1]
@@ -135,8 +149,9 @@ def _fleet_one(p, C, cs, consts, pinv, S, length, height, curve, viol, depth, pa
             sl = cum[k + 1] - cum[k]
             f = (s - cum[k]) / sl if sl > 0.0 else 0.0
             f = min(max(f, 0.0), 1.0)
-            for a in range(3):
-                Su[j, a] = dense[k, a] + f * (dense[k + 1, a] - dense[k, a])
+            Su[j, 0] = dxs[k] + f * (dxs[k + 1] - dxs[k])
+            Su[j, 1] = dys[k] + f * (dys[k + 1] - dys[k])
+            Su[j, 2] = dzs[k] + f * (dzs[k + 1] - dzs[k])
         # ---- height variance, terrain clearance, map box (per sample)
         zsum = 0.0
         tgap = 0.0
@@ -193,18 +208,14 @@ def _fleet_one(p, C, cs, consts, pinv, S, length, height, curve, viol, depth, pa
             seg[u, k] = sl
             L += sl
             if sl > cs.leg_eps:
-                hz = math.sqrt(dx * dx + dy * dy)
-                adz = abs(dz)
-                if adz > cs.tan_climb_max * hz:
+                # squared forms (no sqrt per interval): |dz| > tan(c) h  <=>  dz^2 > tan(c)^2 h^2
+                h2 = dx * dx + dy * dy
+                dz2 = dz * dz
+                if dz2 > tan2 * h2:
                     cbad = True
-                    csum += max(math.atan2(adz, hz) - cs.climb_max, 0.0)
-                if hz > 0.0:
-                    sr = adz / hz
-                elif adz > 0.0:
-                    sr = math.inf
-                else:
-                    sr = 0.0
-                smax = max(smax, sr)
+                    csum += max(math.atan2(abs(dz), math.sqrt(h2)) - cs.climb_max, 0.0)
+                if dz2 > smax * h2:      # steepest interval by its squared slope dz^2 / h^2
+                    smax = dz2 / h2 if h2 > 0.0 else math.inf
             xlo = min(x0, x0 + dx)
             xhi = max(x0, x0 + dx)
             ylo = min(y0, y0 + dy)
@@ -258,7 +269,7 @@ def _fleet_one(p, C, cs, consts, pinv, S, length, height, curve, viol, depth, pa
         depth[p, u, NOFLY] = nsum / nseg
         viol[p, u, CLIMB] = cbad
         depth[p, u, CLIMB] = csum
-        max_climb[p, u] = math.atan(smax)
+        max_climb[p, u] = math.atan(math.sqrt(smax))
         # ---- turning angles of the sampled path (degenerate segments skipped)
         cv = 0.0
         ex = 0.0
@@ -354,8 +365,9 @@ def _terrain_tables(cs):
 @njit(cache=True)
 def fleet_serial(C, cs, S, length, height, curve, viol, depth, pair_viol, pair_depth, max_climb, max_turn):
     consts, pinv = _terrain_tables(cs)
+    scratch = np.empty((4, cs.dense_first.shape[0]))
     for p in range(C.shape[0]):
-        _fleet_one(p, C, cs, consts, pinv, S, length, height, curve, viol, depth, pair_viol, pair_depth,
+        _fleet_one(p, C, cs, consts, pinv, scratch, S, length, height, curve, viol, depth, pair_viol, pair_depth,
                    max_climb, max_turn)
 
 
@@ -363,7 +375,8 @@ def fleet_serial(C, cs, S, length, height, curve, viol, depth, pair_viol, pair_d
 def fleet_parallel(C, cs, S, length, height, curve, viol, depth, pair_viol, pair_depth, max_climb, max_turn):
     consts, pinv = _terrain_tables(cs)
     for p in prange(C.shape[0]):
-        _fleet_one(p, C, cs, consts, pinv, S, length, height, curve, viol, depth, pair_viol, pair_depth,
+        scratch = np.empty((4, cs.dense_first.shape[0]))    # per fleet: threads must not share it
+        _fleet_one(p, C, cs, consts, pinv, scratch, S, length, height, curve, viol, depth, pair_viol, pair_depth,
                    max_climb, max_turn)
 
 

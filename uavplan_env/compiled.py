@@ -56,7 +56,8 @@ class CompiledScenario(NamedTuple):
     synchronous: bool           # J_m timing: all UAVs arrive together (else constant speed)
     n_samples: int
     dense_first: np.ndarray     # (n_dense,) int64: first control index of each dense row
-    dense_weights: np.ndarray   # (n_dense, 4) its basis weights (parameters evenly spaced in [0, 1])
+    dense_weights: np.ndarray   # (4, n_dense) its basis weights (parameters evenly spaced in [0, 1])
+    dense_spans: np.ndarray     # (n_spans + 1,) int64: row ranges sharing one first control index
 
 
 def _ro(a, dtype=np.float64) -> np.ndarray:
@@ -72,7 +73,7 @@ def compile_scenario(sc) -> CompiledScenario:
     span = box[:, 1] - box[:, 0]
     n_control = sc.n_waypoints + 2
     n_dense = DENSE_PER_INTERVAL * (sc.n_samples - 1) + 1
-    first, weights = spline.banded_basis(n_control, n_dense)
+    first, weights, spans = spline.banded_basis(n_control, n_dense)
     grid = sc.height_grid
     tan_c = math.inf if sc.climb_max_deg >= 90.0 else math.tan(sc.climb_max)
     return CompiledScenario(
@@ -89,5 +90,5 @@ def compile_scenario(sc) -> CompiledScenario:
         leg_eps=1e-9 * float(span.max()),
         safe_separation=float(sc.safe_separation), synchronous=sc.timing == "synchronous",
         n_samples=int(sc.n_samples),
-        dense_first=_ro(first, np.int64), dense_weights=_ro(weights),
+        dense_first=_ro(first, np.int64), dense_weights=_ro(weights), dense_spans=_ro(spans, np.int64),
     )

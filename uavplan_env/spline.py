@@ -78,15 +78,16 @@ def smooth(control: np.ndarray, n_samples: int) -> np.ndarray:
 
 
 @lru_cache(maxsize=64)
-def banded_basis(n_control: int, n_samples: int) -> tuple[np.ndarray, np.ndarray]:
+def banded_basis(n_control: int, n_samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``basis_matrix(n_control, n_samples)`` in banded form: ``first`` (n_samples,) int64 and
-    ``weights`` (n_samples, 4), with ``B[i, first[i] + k] = weights[i, k]`` and every other entry 0
-    (a cubic has at most 4 non-zero basis functions at any parameter). Read-only, cached."""
+    ``weights`` (4, n_samples), with ``B[i, first[i] + k] = weights[k, i]`` and every other entry 0
+    (a cubic has at most 4 non-zero basis functions at any parameter), and ``spans``
+    (n_spans + 1,) int64: rows ``spans[b]:spans[b + 1]`` share one ``first`` (it never decreases),
+    so a kernel loads their 4 control points once. Read-only, cached."""
     B = basis_matrix(n_control, n_samples)
     first = np.minimum(np.argmax(B > 0.0, axis=1), n_control - DEGREE - 1).astype(np.int64)
-    weights = np.take_along_axis(B, first[:, None] + np.arange(DEGREE + 1), axis=1)
-    weights = np.ascontiguousarray(weights)
-    for a in (first, weights):
+    weights = np.ascontiguousarray(np.take_along_axis(B, first[:, None] + np.arange(DEGREE + 1), axis=1).T)
+    spans = np.flatnonzero(np.r_[True, np.diff(first) != 0, True]).astype(np.int64)
+    for a in (first, weights, spans):
         a.setflags(write=False)
-    return first, weights
-
+    return first, weights, spans
