@@ -10,7 +10,8 @@ shipped (10 waypoints, 100 samples), on populations of 1000 random decision vect
   ``scipy.interpolate.BSpline`` at the dense parameters, resampled along its length with
   ``numpy.interp``, and scored by the same cost terms on that one fleet;
 * ``--against REV``: the ``uavplan_env`` of git revision REV (e.g. the model before the
-  flight-model change), run in a subprocess on the same decision vectors (1 thread and all).
+  flight-model change), imported beside this one and timed on the same decision vectors,
+  alternating call by call (all threads and 1 thread).
 
 Then a scaling table: microseconds per fleet against the number of UAVs (1-16, on a procedural
 map), of waypoints (5-40) and of samples (50-400), one varied at a time from (3 UAVs, 10, 100).
@@ -22,7 +23,6 @@ The naive loop's costs are checked against the batched ones before timing. Usage
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 import sys
@@ -72,40 +72,36 @@ def naive_costs(cost: ue.PathCost, W: np.ndarray) -> np.ndarray:
     return out
 
 
-# the timing loop run under another revision's uavplan_env (its API: PlanningProblem, PathCost)
-_AGAINST = r"""
-import json, sys, time
-import numpy as np
-import uavplan_env as ue
-name, pop, seconds = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
-prob = ue.PlanningProblem(ue.load_scenario(name))
-W = prob.decode(np.random.default_rng(0).uniform(prob.lower, prob.upper, (pop, prob.dim)))
-cost = ue.PathCost(prob.scenario)
-def rate():
-    cost(W)
-    reps, t0, c0 = 0, time.perf_counter(), time.process_time()
-    while True:
-        cost(W); reps += 1
-        dt = time.perf_counter() - t0
-        if dt >= seconds:
-            return reps * pop / dt, reps * pop / max(time.process_time() - c0, 1e-9)
-out = {"all": rate()}
-import numba
-n = numba.get_num_threads(); numba.set_num_threads(1); out["one"] = rate(); numba.set_num_threads(n)
-print(json.dumps(out))
-"""
+def load_revision(rev: str, tmp: str):
+    """``uavplan_env`` as of git revision ``rev``, imported under the name ``uavplan_against`` (its
+    sources copied to ``tmp`` with the package name replaced), so both models run in this process."""
+    import importlib
+
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "uavplan_env"], check=True,
+                             capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+    pkg = Path(tmp) / "uavplan_against"
+    (Path(tmp) / "uavplan_env").rename(pkg)
+    for f in pkg.rglob("*.py"):
+        f.write_text(f.read_text().replace("uavplan_env", "uavplan_against"))
+    sys.path.insert(0, tmp)
+    return importlib.import_module("uavplan_against")
 
 
-def against(rev: str, name: str, pop: int, seconds: float) -> dict[str, tuple[float, float]]:
-    """Rates of ``uavplan_env`` at git revision ``rev`` on the same vectors (a subprocess)."""
-    with tempfile.TemporaryDirectory() as tmp:
-        archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "uavplan_env"], check=True,
-                                 capture_output=True).stdout
-        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
-        env = {**os.environ, "PYTHONPATH": tmp}
-        res = subprocess.run([sys.executable, "-c", _AGAINST, name, str(pop), str(seconds)], cwd=tmp, env=env,
-                             check=True, capture_output=True, text=True)
-    return {k: tuple(v) for k, v in json.loads(res.stdout.strip().splitlines()[-1]).items()}
+def interleaved(fn_this, fn_that, n_items: int, rounds: int = 15) -> tuple[float, float]:
+    """(this, that) items per CPU second, best of ``rounds`` alternating calls: alternating in one
+    process keeps a changing machine load from favouring either side."""
+    fn_this()
+    fn_that()
+    this, that = [], []
+    for _ in range(rounds):
+        t = time.process_time()
+        fn_that()
+        that.append(time.process_time() - t)
+        t = time.process_time()
+        fn_this()
+        this.append(time.process_time() - t)
+    return n_items / min(this), n_items / min(that)
 
 
 def fleet_of(n_uav: int) -> ue.Scenario:
@@ -127,7 +123,7 @@ def scaling(pop: int, seconds: float) -> None:
             kw = {"n_uav": 3, "n_waypoints": 10, "n_samples": 100}
             kw[{"n_uav": "n_uav", "waypoints": "n_waypoints", "samples": "n_samples"}[label]] = v
             sc = fleet_of(kw["n_uav"]).replace(n_waypoints=kw["n_waypoints"], n_samples=kw["n_samples"])
-            prob = ue.PlanningProblem(sc)
+            prob = ue.PlanningProblem(sc, encoding="free")   # the layout every revision has
             W = prob.decode(np.random.default_rng(0).uniform(prob.lower, prob.upper, (pop, prob.dim)))
             cost = ue.PathCost(sc)
             us = 1e6 / rate(lambda: cost(W), pop, seconds)[0]
@@ -153,9 +149,11 @@ def main(argv=None) -> int:
     print(f"pop {args.pop} per call; numba: {'threads ' + str(numba_threads) if numba_threads else 'not installed'}; "
           f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())} on {os.cpu_count()} CPUs")
     rows = []
+    tmp = tempfile.TemporaryDirectory()
+    old_pkg = load_revision(args.against, tmp.name) if args.against else None
     for name in ("paper-single", "paper-three"):
         sc = ue.load_scenario(name)
-        prob = ue.PlanningProblem(sc)
+        prob = ue.PlanningProblem(sc, encoding="free")   # the layout every revision has
         rng = np.random.default_rng(0)
         X = rng.uniform(prob.lower, prob.upper, (args.pop, prob.dim))
         W = prob.decode(X)
@@ -177,7 +175,17 @@ def main(argv=None) -> int:
             numba.set_num_threads(1)
             r_one = rate(lambda: fast(W), args.pop, args.seconds)
             numba.set_num_threads(numba_threads)
-        r_old = against(args.against, name, args.pop, args.seconds) if args.against else None
+        r_old = None
+        if old_pkg is not None:
+            p_old = old_pkg.PlanningProblem(old_pkg.load_scenario(name))
+            c_old, W_old = old_pkg.PathCost(p_old.scenario), p_old.decode(X)
+            r_old = {}
+            for threads in ((numba_threads, 1) if numba_threads else (None,)):
+                if threads:
+                    numba.set_num_threads(threads)
+                r_old[threads] = interleaved(lambda: fast(W), lambda: c_old(W_old), args.pop)
+            if numba_threads:
+                numba.set_num_threads(numba_threads)
         rows.append((name, unit, fast.backend, r_fast, r_one, r_numpy, r_naive, first, r_old))
     print()
     print(f"{'scenario':<13} {'unit':<9} {'clock':<5} {'PathCost':>10} {'1 thread':>10} {'numpy':>10} {'naive':>9} "
@@ -189,14 +197,12 @@ def main(argv=None) -> int:
             print(f"{name:<13} {unit:<9} {clock:<5} {r_fast[c]:10.0f} {one} {r_numpy[c]:10.0f} {r_naive[c]:9.0f} "
                   f"{r_fast[c] / r_numpy[c]:7.1f}x {r_fast[c] / r_naive[c]:7.1f}x {ratio1}")
     if args.against:
-        print(f"\nagainst uavplan_env at {args.against} (same vectors; ratio = this model / that one):")
-        print(f"{'scenario':<13} {'clock':<5} {'that, all':>10} {'this, all':>10} {'ratio':>6} {'that, 1 thr':>11} "
-              f"{'this, 1 thr':>11} {'ratio':>6}")
+        print(f"\nagainst uavplan_env at {args.against} (same vectors, CPU time, best of 15 calls alternating "
+              "with this model in one process; ratio = this model's throughput / that one's):")
+        print(f"{'scenario':<13} {'threads':>7} {'that':>10} {'this':>10} {'ratio':>6}")
         for name, unit, backend, r_fast, r_one, r_numpy, r_naive, first, r_old in rows:
-            for c, clock in enumerate(("wall", "cpu")):
-                one = r_one[c] if r_one else float("nan")
-                print(f"{name:<13} {clock:<5} {r_old['all'][c]:10.0f} {r_fast[c]:10.0f} {r_fast[c] / r_old['all'][c]:5.2f}x "
-                      f"{r_old['one'][c]:11.0f} {one:11.0f} {one / r_old['one'][c]:5.2f}x")
+            for threads, (this, that) in r_old.items():
+                print(f"{name:<13} {threads or '-':>7} {that:10.0f} {this:10.0f} {this / that:5.2f}x")
     print("\nfirst call (numba compile or cache load): " + ", ".join(f"{r[0]} {r[7]:.2f} s" for r in rows))
     print("PathCost = default backend (%s, all threads); 1 thread = the same with numba.set_num_threads(1); "
           "numpy = batched reference backend;\nnaive = per-fleet Python loop, scipy BSpline + numpy.interp per UAV + the same terms. "
