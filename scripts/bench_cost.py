@@ -114,8 +114,14 @@ def fleet_of(n_uav: int) -> ue.Scenario:
 
 
 def scaling(pop: int, seconds: float) -> None:
-    print("\nscaling: microseconds per fleet (default backend, all threads, wall clock), one setting varied "
-          "from (3 UAVs, 10 waypoints, 100 samples)")
+    print("\nscaling: CPU microseconds per fleet (default backend, one thread: CPU time is steady on a loaded "
+          "machine), one setting varied from (3 UAVs, 10 waypoints, 100 samples)")
+    threads = None
+    if ue.cost.numba_available():
+        import numba
+
+        threads = numba.get_num_threads()
+        numba.set_num_threads(1)
     print(f"{'varied':<10} {'value':>6} {'us/fleet':>10} {'us/path':>9} {'x first':>8}")
     for label, values in (("n_uav", (1, 2, 4, 8, 16)), ("waypoints", (5, 10, 20, 40)), ("samples", (50, 100, 200, 400))):
         first = None
@@ -126,10 +132,12 @@ def scaling(pop: int, seconds: float) -> None:
             prob = ue.PlanningProblem(sc, encoding="free")   # the layout every revision has
             W = prob.decode(np.random.default_rng(0).uniform(prob.lower, prob.upper, (pop, prob.dim)))
             cost = ue.PathCost(sc)
-            us = 1e6 / rate(lambda: cost(W), pop, seconds)[0]
+            us = 1e6 / rate(lambda: cost(W), pop, seconds)[1]
             first = first or us
             print(f"{label:<10} {v:6d} {us:10.2f} {us / kw['n_uav']:9.2f} {us / first:7.2f}x")
     print("(the separation check is pairwise: its share grows as n_uav^2; length and sample terms grow linearly)")
+    if threads:
+        numba.set_num_threads(threads)
 
 
 def main(argv=None) -> int:
