@@ -200,8 +200,8 @@ def report(args) -> None:
 
     out = Path(args.out)
     runs = [json.loads(p.read_text()) for p in sorted((out / "runs").glob("*/run.json"))]
-    lines = ["| algorithm | seeds | evaluations per seed | feasible fleets (final path) | final cost: median (min-max) | "
-             "best training-episode cost: median |", "| --- | --- | --- | --- | --- | --- |"]
+    lines = ["| algorithm | seeds | evaluations per seed | feasible fleets (final path) | final path's fleet cost: median "
+             "(min-max) | best path evaluated within the budget: median |", "| --- | --- | --- | --- | --- | --- |"]
     fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
     for algo in (*ALGOS, *METAHEURISTICS):
         mine = [r for r in runs if r["algo"] == algo]
