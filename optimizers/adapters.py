@@ -15,7 +15,8 @@ every random number from the optimizer's ``numpy.random.Generator`` (no global s
   switched off; ours apply); ``restarts=N`` starts a new ``CMAEvolutionStrategy`` with ``popsize``
   times ``incpopsize`` and a uniformly drawn mean, the same IPOP rule as ``cmaes``. A truncated
   last generation (fewer evaluations left than ``popsize``) hands out only what remains and is
-  not told to pycma (its ``tell`` needs the whole generation, and the run is over). ``dim`` must be
+  not told to pycma (its ``tell`` needs the whole generation, and the run is over). pycma's ``ask``
+  and ``tell`` run with BLAS on one thread, as ``cmaes`` does (:func:`optimizers.cmaes.one_blas_thread`). ``dim`` must be
   >= 2: pycma 4.6's std cap fails on a 1-D box ("not yet initialized (dimension needed)").
 * ``ngopt``: nevergrad's ``NGOpt`` on ``ng.p.Array(shape=(dim,), lower=0, upper=1)`` with
   ``budget = min(max_evals, pop_size * max_iter)`` and ``num_workers = pop_size``: each iteration
@@ -37,7 +38,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from optimizers.base import Optimizer
-from optimizers.cmaes import check_cma_params, unit_start
+from optimizers.cmaes import check_cma_params, one_blas_thread, unit_start
 from optimizers.registry import OPTIONAL, MissingLibraryError
 
 __all__ = ["PyCMA", "NGOpt"]
@@ -128,12 +129,13 @@ class PyCMA(_UnitBoxAdapter):
                 k = self._batch(lam)
                 if k <= 0:
                     break
-                U = np.asarray(es.ask(), dtype=float)
+                with one_blas_thread():  # as for cmaes: pycma's small matrices on one BLAS thread
+                    U = np.asarray(es.ask(), dtype=float)
                 f = yield self._to_box(U[:k])
                 self._end_iteration()
                 if k < len(U):
                     break
-                with warnings.catch_warnings():
+                with warnings.catch_warnings(), one_blas_thread():
                     warnings.simplefilter("ignore")  # pycma's notes on flat fitness etc.
                     es.tell(list(U), f.tolist())
                 stop = {key: v for key, v in es.stop().items() if key not in ("maxiter", "maxfevals")}

@@ -64,6 +64,7 @@ and an update from a truncated ranking would not be CMA-ES's).
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Generator
 from dataclasses import dataclass
@@ -76,6 +77,26 @@ from optimizers.base import Optimizer
 __all__ = ["CMAES", "CMAParameters", "linquad_transform", "unit_start", "check_cma_params"]
 
 MAXSTD_BOUNDRANGE = 1.0 / 3.0  # pycma's maxstd_boundrange: a std above 1/3 of the range is capped
+_BLAS: list[Any] = []  # the threadpoolctl controller, made on first use
+
+
+def one_blas_thread() -> Any:
+    """Context that holds BLAS to one thread while CMA-ES does its own linear algebra.
+
+    The matrices are small (n x n, lambda x n): a multi-threaded OpenBLAS only adds
+    synchronisation, and on a loaded machine that costs several times the work (a 30-D run of
+    15,000 evaluations took 17.5 s instead of 2.3 s at a load of 10 on 2 cores). Held only
+    between two ``yield``s, so the user's objective keeps its threads. Without threadpoolctl (it
+    comes with the ``nevergrad`` extra) BLAS keeps its default.
+    """
+    if not _BLAS:
+        try:
+            from threadpoolctl import ThreadpoolController
+
+            _BLAS.append(ThreadpoolController())
+        except ImportError:
+            _BLAS.append(None)
+    return contextlib.nullcontext() if _BLAS[0] is None else _BLAS[0].limit(limits=1, user_api="blas")
 
 
 def _margin(bound: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
@@ -269,18 +290,19 @@ class CMAES(Optimizer):
             left = self.evals_left
             if left is not None and left <= 0:
                 return None
-            if evals > eigen_evals + par.lazy_gap_evals:  # lazy eigendecomposition
-                d2, B = np.linalg.eigh(0.5 * (C + C.T))
-                if not d2[0] > 0 or not np.all(np.isfinite(d2)):
-                    return "tolconditioncov (C lost positive definiteness)"
-                cond = float(d2[-1] / d2[0])
-                BD = B * np.sqrt(d2)
-                eigen_evals = evals
-            Z = self.rng.standard_normal((lam, n))
-            Y = Z @ BD.T
-            G = m + sigma * Y
-            X = lo + linquad_transform(G) * width
-            np.minimum(np.maximum(X, self.lower, out=X), self.upper, out=X)
+            with one_blas_thread():  # our linear algebra on one BLAS thread (see one_blas_thread)
+                if evals > eigen_evals + par.lazy_gap_evals:  # lazy eigendecomposition
+                    d2, B = np.linalg.eigh(0.5 * (C + C.T))
+                    if not d2[0] > 0 or not np.all(np.isfinite(d2)):
+                        return "tolconditioncov (C lost positive definiteness)"
+                    cond = float(d2[-1] / d2[0])
+                    BD = B * np.sqrt(d2)
+                    eigen_evals = evals
+                Z = self.rng.standard_normal((lam, n))
+                Y = Z @ BD.T
+                G = m + sigma * Y
+                X = lo + linquad_transform(G) * width
+                np.minimum(np.maximum(X, self.lower, out=X), self.upper, out=X)
             k = lam if left is None else min(lam, left)
             f = yield X[:k]
             if k < lam:  # truncated last generation: counted, not used for an update
@@ -289,48 +311,49 @@ class CMAES(Optimizer):
             evals += lam
             gen += 1
 
-            order = np.argsort(f, kind="stable")
-            fs, Ys, Zs = f[order], Y[order], Z[order]
-            y_w = wpos @ Ys[:mu]
-            m = m + sigma * y_w
-            ps = (1 - par.cs) * ps + csn * (B @ (wpos @ Zs[:mu]))
-            ps_norm = float(np.sqrt(ps @ ps))
-            hsig = ps_norm / math.sqrt(1 - (1 - par.cs) ** (2 * gen)) < hsig_limit
-            pc = (1 - par.cc) * pc + (ccn * y_w if hsig else 0.0)
-            wc = w.copy()
-            neg = wc < 0
-            if neg.any():  # ||C^-1/2 y||^2 = ||B z||^2 = ||z||^2 for the decomposition y was drawn with
-                wc[neg] *= n / np.einsum("ij,ij->i", Zs[neg], Zs[neg])
-            c1a = par.c1 * (1 - (1 - hsig) * par.cc * (2 - par.cc))
-            C *= 1 - c1a - par.cmu * wsum
-            # rank-one and rank-mu updates in one product: [p_c; y_1..y_lam]' diag(c1, c_mu w°) [...]
-            Yx = np.vstack((pc, Ys))
-            C += (Yx.T * np.concatenate(([par.c1], par.cmu * wc))) @ Yx
-            sigma *= math.exp(min(1.0, par.cs / par.damps * (ps_norm / par.chi_n - 1)))
-            C, stale = self._cap_stds(C, sigma)
-            if stale:
-                eigen_evals = -np.inf
-            self._end_iteration()
+            with one_blas_thread():
+                order = np.argsort(f, kind="stable")
+                fs, Ys, Zs = f[order], Y[order], Z[order]
+                y_w = wpos @ Ys[:mu]
+                m = m + sigma * y_w
+                ps = (1 - par.cs) * ps + csn * (B @ (wpos @ Zs[:mu]))
+                ps_norm = float(np.sqrt(ps @ ps))
+                hsig = ps_norm / math.sqrt(1 - (1 - par.cs) ** (2 * gen)) < hsig_limit
+                pc = (1 - par.cc) * pc + (ccn * y_w if hsig else 0.0)
+                wc = w.copy()
+                neg = wc < 0
+                if neg.any():  # ||C^-1/2 y||^2 = ||B z||^2 = ||z||^2 for the decomposition y was drawn with
+                    wc[neg] *= n / np.einsum("ij,ij->i", Zs[neg], Zs[neg])
+                c1a = par.c1 * (1 - (1 - hsig) * par.cc * (2 - par.cc))
+                C *= 1 - c1a - par.cmu * wsum
+                # rank-one and rank-mu updates in one product: [p_c; y_1..y_lam]' diag(c1, c_mu w°) [...]
+                Yx = np.vstack((pc, Ys))
+                C += (Yx.T * np.concatenate(([par.c1], par.cmu * wc))) @ Yx
+                sigma *= math.exp(min(1.0, par.cs / par.damps * (ps_norm / par.chi_n - 1)))
+                C, stale = self._cap_stds(C, sigma)
+                if stale:
+                    eigen_evals = -np.inf
+                self._end_iteration()
 
-            # termination (pycma's criteria and default thresholds; Auger & Hansen 2005)
-            if not (np.isfinite(sigma) and np.all(np.isfinite(C)) and np.all(np.isfinite(m))):
-                return "numerical failure (non-finite state)"
-            best_hist[(gen - 1) % best_hist.size] = fs[0]
-            filled = best_hist if gen >= best_hist.size else best_hist[:gen]
-            hist_range = _spread(filled)
-            stds = sigma * np.sqrt(np.diag(C))
-            if _spread(fs) < tolfun and hist_range < tolfun:
-                return "tolfun"
-            if gen > 9 and hist_range < tolfunhist:
-                return "tolfunhist"
-            if np.all(stds < tolx) and np.all(sigma * np.abs(pc) < tolx):
-                return "tolx"
-            if cond > tolcond:
-                return "tolconditioncov"
-            if np.all(m == m + 0.1 * sigma * BD[:, gen % n]):
-                return "noeffectaxis"
-            if np.any(m == m + 0.2 * stds):
-                return "noeffectcoord"
+                # termination (pycma's criteria and default thresholds; Auger & Hansen 2005)
+                if not (np.isfinite(sigma) and np.all(np.isfinite(C)) and np.all(np.isfinite(m))):
+                    return "numerical failure (non-finite state)"
+                best_hist[(gen - 1) % best_hist.size] = fs[0]
+                filled = best_hist if gen >= best_hist.size else best_hist[:gen]
+                hist_range = _spread(filled)
+                stds = sigma * np.sqrt(np.diag(C))
+                if _spread(fs) < tolfun and hist_range < tolfun:
+                    return "tolfun"
+                if gen > 9 and hist_range < tolfunhist:
+                    return "tolfunhist"
+                if np.all(stds < tolx) and np.all(sigma * np.abs(pc) < tolx):
+                    return "tolx"
+                if cond > tolcond:
+                    return "tolconditioncov"
+                if np.all(m == m + 0.1 * sigma * BD[:, gen % n]):
+                    return "noeffectaxis"
+                if np.any(m == m + 0.2 * stds):
+                    return "noeffectcoord"
         return None
 
     @staticmethod

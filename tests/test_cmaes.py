@@ -42,11 +42,15 @@ def shifted_sphere(X):
     return np.sum((X - 1.0) ** 2, axis=1)
 
 
+@functools.lru_cache(maxsize=None)
+def _rotation(n):
+    return _Q if n == N else np.linalg.qr(np.random.default_rng(42).standard_normal((n, n)))[0]
+
+
 def rotated_ellipsoid(X):
     """Ellipsoid with condition 1e6 in a random rotation (non-separable), optimum at x = 1."""
     n = X.shape[1]
-    Q = _Q if n == N else np.linalg.qr(np.random.default_rng(42).standard_normal((n, n)))[0]
-    Y = (X - 1.0) @ Q.T
+    Y = (X - 1.0) @ _rotation(n).T
     return np.sum(Y**2 * 1e6 ** (np.arange(n) / (n - 1)), axis=1)
 
 
