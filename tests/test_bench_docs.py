@@ -62,8 +62,8 @@ def test_ours_next_to_paper_tables_in_the_doc_are_rendered_from_the_data():
         meta = json.loads((d / "bench.json").read_text())
         rows = read_results(d)
         fp = meta["fingerprint"]
-        if len(fp["algorithms"]) < 2:
-            continue
+        if len(fp["algorithms"]) < 2 or not set(fp["algorithms"]) & set(paper.PAPER_ORDER):
+            continue  # the library-only sweeps (cmaes, pycma, ngopt) have no paper column
         if meta["benchmark"] == "functions" and not fp.get("shifted"):
             block = paper.table2_block(rows)
         elif meta["benchmark"] == "single" and "paper-single" in fp["scenarios"]:
