@@ -35,9 +35,8 @@ def test_torchrl_gym_env_specs(env_id):
     assert float(td["next", "reward"].sum()) < 0  # returns are -cost
 
 
-@pytest.mark.slow  # four spawned workers, each importing and compiling the cost kernels: ~1-2 min
 @pytest.mark.parametrize("env_id", IDS)
-def test_torchrl_vectorised_gym_env(env_id):
+def test_torchrl_vectorised_gym_env(env_id):  # four spawned workers: ~10 s each id on an idle machine
     pytest.importorskip("torchrl")
     from torchrl.envs import GymEnv, check_env_specs
 
@@ -92,7 +91,6 @@ def test_benchmarl_mappo_smoke(tmp_path):
     _benchmarl_smoke("mappo", tmp_path)
 
 
-@pytest.mark.slow
 def test_benchmarl_ippo_smoke(tmp_path):
     _benchmarl_smoke("ippo", tmp_path)
 
@@ -139,7 +137,7 @@ def test_ray_extra_imports_rllib():
     assert set(obs) == {"uav_0", "uav_1", "uav_2"}
 
 
-@pytest.mark.slow
+@pytest.mark.slow  # a local Ray with one remote env runner: ~15 s idle, minutes on a loaded machine
 @pytest.mark.ray
 def test_rllib_shared_policy_ppo_with_a_remote_env_runner(tmp_path):
     pytest.importorskip("ray")
