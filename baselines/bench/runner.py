@@ -111,11 +111,11 @@ def run_benchmark(args: Any) -> int:
 
 
 def _sweep(name: str, backend: Any, store: Store, specs: list[RunSpec], pending: list[RunSpec], quiet: bool) -> int:
-    from tqdm import tqdm
+    from baselines.progress import progress_bar
 
     total, done0 = len(specs), len(specs) - len(pending)
-    bar = tqdm(total=total, initial=done0, unit="run", desc=f"bench {name}", disable=quiet, mininterval=1.0,
-               dynamic_ncols=True, file=sys.stderr)
+    # live on a terminal, a few plain lines in a pipe or a log, nothing with --quiet
+    bar = progress_bar(total, f"bench {name}", unit="run", enabled=not quiet, initial=done0)
     t0 = time.perf_counter()
     main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _terminate) if main else None
