@@ -69,7 +69,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--env-kwargs", nargs="*", metavar="KEY=VALUE", help="gym.make kwargs, e.g. scenario=dense-threats randomize=true")
     p.add_argument("--device", default="cpu", help="torch device")
     p.add_argument("--threads", type=_positive_int, default=1, help="torch intra-op threads (1: fastest for small MLPs, and repeatable)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-progress", "--quiet", dest="no_progress", action="store_true", help="no progress bar")
     p.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (the logger writes stdout/CSV/TensorBoard regardless)")
     p.add_argument("--env-runners", type=int, default=1, help="rllib-ppo: remote env runners (>= 0)")
     p.set_defaults(func=run)
