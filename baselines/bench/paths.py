@@ -7,11 +7,13 @@ from pathlib import Path
 
 import numpy as np
 
+from uavplan_env.problem import DEFAULT_ENCODING
+
 __all__ = ["render_best_paths"]
 
 
 def render_best_paths(out: Path, task: str, slug: str, runs: dict[str, list[dict[str, str]]],
-                      encoding: str = "free") -> list[str]:
+                      encoding: str = DEFAULT_ENCODING) -> list[str]:
     """Write ``paths_<slug>_<algorithm>.png`` (3-D view) of each algorithm's best run (lowest cost).
 
     The run's best decision vector is decoded to waypoints ``(n_uav, n_waypoints, 3)`` and drawn

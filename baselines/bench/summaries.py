@@ -15,6 +15,7 @@ import numpy as np
 
 from baselines.bench import stats
 from baselines.bench.report import column, curves_of, fmt, group, md_table, ordered, plot_box, plot_curves
+from uavplan_env.problem import DEFAULT_ENCODING
 from uavplan_env.terms import TERMS
 
 __all__ = ["function_report", "planning_report", "header", "budget_block"]
@@ -203,7 +204,7 @@ def planning_report(out: Path, rows: list[dict[str, str]], meta: dict[str, Any],
             plot_box(out / f"box_{slug}.png", f"{task}: final cost over runs",
                      {a: column(by[(task, a)], "best") for a in algs if by.get((task, a))}, ylabel="final cost")
             pics = _path_pictures(out, task, slug, {a: by[(task, a)] for a in algs if by.get((task, a))},
-                                  meta.get("fingerprint", {}).get("encoding", "free"))
+                                  meta.get("fingerprint", {}).get("encoding", DEFAULT_ENCODING))
             text.append(f"\n![{task} convergence](curves_{slug}.png) ![{task} box plot](box_{slug}.png)\n")
             for pic in pics:
                 text.append(f"\n![{task} best paths]({pic})\n")

@@ -105,8 +105,8 @@ def resolve_scenario(key: str) -> str:
 
 
 @functools.lru_cache(maxsize=16)
-def scenario_task(key: str, encoding: str = "free") -> Any:
+def scenario_task(key: str, encoding: str | None = None) -> Any:
     """The :class:`uavplan_env.PlanningProblem` of a scenario key in ``encoding`` (cached per process)."""
     import uavplan_env as ue
 
-    return ue.PlanningProblem(ue.load_scenario(key), encoding=encoding)
+    return ue.PlanningProblem(ue.load_scenario(key), encoding=encoding or ue.problem.DEFAULT_ENCODING)
