@@ -28,7 +28,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from uavplan_env.terms import CLIMB, NOFLY, OUT_OF_MAP, PATH_CATEGORIES, RADAR, TERRAIN, TURN
+from uavplan_env.terms import CLIMB, NOFLY, OUT_OF_MAP, RADAR, TERRAIN, TURN
 
 # Fork safety: the default GNU OpenMP layer aborts a forked child ("fork() called from a process
 # already using GNU OpenMP"), and multiprocessing forks on Linux. The workqueue layer is
@@ -390,7 +390,6 @@ def raw_numba(cs, C: np.ndarray):
     S = np.empty((P, U, cs.n_samples, 3))
     args = (np.ascontiguousarray(C), cs, S, out.length, out.height, out.curve, out.viol, out.depth,
             out.pair_viol, out.pair_depth, out.max_climb, out.max_turn)
-    assert out.viol.shape[-1] == len(PATH_CATEGORIES)
     if P * U >= PARALLEL_MIN_PATHS and numba.get_num_threads() > 1:
         with _PARALLEL_LOCK:     # the fork-safe workqueue layer must not be entered concurrently
             fleet_parallel(*args)

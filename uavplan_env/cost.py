@@ -273,14 +273,11 @@ class PathCost:
         P, U = W.shape[:2]
         step = max(1, CHUNK_PATHS // U)
         raws, samples = [], []
-        for a in range(0, P, step):   # a loop over memory-bounded chunks, never over fleets
+        for a in range(0, max(P, 1), step):   # memory-bounded chunks, never fleets (an empty population: one empty chunk)
             raw, S = self._raw(self.control_points(W[a:a + step]))
             raws.append(raw)
             if return_samples:
                 samples.append(S)
-        if P == 0:
-            raws = [_Raw.empty(0, U)]
-            samples = [np.zeros((0, U, self.n_samples, 3))]
         raw = raws[0] if len(raws) == 1 else _Raw.concat(raws)
         S = (samples[0] if len(samples) == 1 else np.concatenate(samples)) if return_samples else None
         return self._assemble(raw, S)

@@ -50,7 +50,11 @@ class PlanningProblem:
         self.n_waypoints = sc.n_waypoints
         self.shape = (sc.n_uav, sc.n_waypoints, 3)
         box = sc.box
-        self._g = spline.greville(sc.n_waypoints + 2)[1:-1]          # (n_waypoints,) fractions
+        # (n_uav, n_waypoints, 3): the points at the Greville fractions of each start-goal axis,
+        # computed once (decode reads them on every objective call)
+        g = spline.greville(sc.n_waypoints + 2)[1:-1]
+        self._stations = sc.starts[:, None, :] + g[None, :, None] * (sc.goals - sc.starts)[:, None, :]
+        self._stations.setflags(write=False)
         if encoding == "free":
             self.var_shape = self.shape
             lo, hi = box[:, 0], box[:, 1]
@@ -75,7 +79,7 @@ class PlanningProblem:
     def _offset_range(self, box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(n_uav, n_waypoints) lowest and highest lateral offsets that keep each station's
         waypoint inside the map's x-y rectangle (the station itself is inside: the map is convex)."""
-        q = self._axis_points()[..., :2]                                # (U, K, 2)
+        q = self._stations[..., :2]                                # (U, K, 2)
         n = self._side[:, None, :]                                      # (U, 1, 2)
         safe = np.where(n != 0, n, 1.0)
         a = (box[:2, 0] - q) / safe
@@ -83,11 +87,6 @@ class PlanningProblem:
         lo = np.where(n != 0, np.minimum(a, b), -np.inf).max(axis=-1)
         hi = np.where(n != 0, np.maximum(a, b), np.inf).min(axis=-1)
         return np.minimum(lo, 0.0), np.maximum(hi, 0.0)
-
-    def _axis_points(self) -> np.ndarray:
-        """(n_uav, n_waypoints, 3): the points at the Greville fractions of each start-goal axis."""
-        s, e = self.scenario.starts, self.scenario.goals
-        return s[:, None, :] + self._g[None, :, None] * (e - s)[:, None, :]
 
     def decode(self, X) -> np.ndarray:
         """(pop, dim) or (dim,) -> (pop, n_uav, n_waypoints, 3) waypoints."""
@@ -100,7 +99,7 @@ class PlanningProblem:
         if self.encoding == "free":
             return V
         W = np.empty((X.shape[0],) + self.shape)
-        W[..., :2] = self._axis_points()[None, ..., :2] + V[..., 0:1] * self._side[None, :, None, :]
+        W[..., :2] = self._stations[None, ..., :2] + V[..., 0:1] * self._side[None, :, None, :]
         W[..., 2] = V[..., 1]
         return W
 
@@ -116,7 +115,7 @@ class PlanningProblem:
         if self.encoding == "free":
             return W.reshape(W.shape[0], self.dim).copy()
         V = np.empty((W.shape[0],) + self.var_shape)
-        rel = W[..., :2] - self._axis_points()[None, ..., :2]
+        rel = W[..., :2] - self._stations[None, ..., :2]
         V[..., 0] = np.einsum("puwk,uk->puw", rel, self._side)
         V[..., 1] = W[..., 2]
         return V.reshape(W.shape[0], self.dim)
@@ -134,4 +133,4 @@ class PlanningProblem:
     def straight_line(self) -> np.ndarray:
         """(n_uav, n_waypoints, 3): waypoints on each start-goal segment at the spline's Greville
         abscissae, so the smoothed path is exactly the straight segment at constant speed."""
-        return self._axis_points()
+        return self._stations.copy()
