@@ -120,6 +120,54 @@ def test_unknown_scenario_fails_fast(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+def test_params_reach_the_optimizer_and_the_fingerprint(tmp_path):
+    """--params pso.vmax=0.5 changes PSO's numbers (and only PSO's), equals optimizers.create with it,
+    and is recorded, so a --resume without it is refused."""
+    import json
+
+    from baselines.bench.tasks import drive, function_task
+
+    args = ["functions", "--functions", "F1", "--algorithms", "pso,woa", *NOFIG, "--backend", "serial"]
+    assert bench(*args, "--out", str(tmp_path / "plain")) == 0
+    assert bench(*args, "--params", "pso.vmax=0.5", "--out", str(tmp_path / "vmax")) == 0
+    plain, vmax = ({(r["algorithm"], r["run"]): float(r["best"]) for r in read_results(tmp_path / d)}
+                   for d in ("plain", "vmax"))
+    assert all(plain[k] != vmax[k] for k in plain if k[0] == "pso")
+    assert all(plain[k] == vmax[k] for k in plain if k[0] == "woa")
+    row = next(r for r in read_results(tmp_path / "vmax") if r["algorithm"] == "pso")
+    fn = function_task("F1", None)
+    opt = optimizers.create("pso", *fn.bounds(), pop_size=6, max_iter=4, seed=int(row["seed"]), vmax=0.5)
+    assert drive(opt, fn).best == float(row["best"])
+    meta = json.loads((tmp_path / "vmax" / "bench.json").read_text())
+    assert meta["fingerprint"]["params"] == {"pso": {"vmax": 0.5}}
+    assert "params" not in json.loads((tmp_path / "plain" / "bench.json").read_text())["fingerprint"]
+    assert bench(*args, "--resume", "--out", str(tmp_path / "vmax")) == 2
+
+
+@pytest.mark.parametrize("item, words", [
+    ("pso.bogus=1", ["pso", "'bogus'", "allowed:", "vmax"]),
+    ("sdscho.vmax=1", ["'sdscho'", "not a selected algorithm"]),
+    ("vmax", ["[ALGO.]KEY=VALUE"]),
+    ("pso.vmax=[1", ["not YAML"]),
+    ("vmax=3", ["woa has no parameter 'vmax'"]),  # unscoped: every selected algorithm must have it
+])
+def test_bad_params_fail_fast_with_one_message(tmp_path, capsys, item, words):
+    assert bench("functions", "--functions", "F1", "--algorithms", "pso,woa", *NOFIG, "--params", item,
+                 "--out", str(tmp_path / "o")) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err and "--params" in err
+    for w in words:
+        assert w in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_bad_param_value_is_refused_before_any_run(tmp_path, capsys):
+    assert bench("single", "--algorithms", "cmaes", *NOFIG, "--params", "cmaes.restarts=-1",
+                 "--out", str(tmp_path / "o")) == 2
+    assert "restarts must be an integer >= 0" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
 @pytest.mark.skipif(not _importable("sdscho"), reason="optimizers.sdscho has not landed")
 def test_ablation_variants_on_functions_and_single(tmp_path):
     out = tmp_path / "a"

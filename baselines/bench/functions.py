@@ -22,7 +22,8 @@ import numpy as np
 
 from baselines.bench.runner import Plan, common_fingerprint, make_specs, parse_names
 from baselines.bench.spec import BenchError, RunSpec
-from baselines.bench.tasks import SHIFT_SUFFIX, check_algorithms, drive, function_task, make_optimizer, resolve_function
+from baselines.bench.tasks import (SHIFT_SUFFIX, add_params_argument, check_algorithms, drive, function_task,
+                                   make_optimizer, parse_params, resolve_function)
 
 NAME = "functions"
 HELP = "benchmark functions (the paper's Table 2): F1..F10 x the algorithms"
@@ -38,6 +39,7 @@ def add_arguments(p: Any) -> None:
                    help="comma list: paper ids F1..F10 (default: all ten), classic ids C1..C23 or names (sphere, ...)")
     p.add_argument("--shifted", action="store_true",
                    help="run shifted copies (optimum moved away from the origin) instead of the originals")
+    add_params_argument(p)
 
 
 def parse_functions(text: str | None, default: list[str] = PAPER_FUNCTIONS) -> list[str]:
@@ -72,9 +74,12 @@ def plan(args: Any) -> Plan:
     algs = parse_algorithms(args.algorithms)
     funcs = parse_functions(args.functions)
     tasks = [f + SHIFT_SUFFIX for f in funcs] if args.shifted else funcs
+    params = parse_params(args.params, algs)
     options = {"pop_size": args.pop_size, "iterations": args.iterations, "shift_seed": args.seed}
-    specs = make_specs(__name__, NAME, args.seed, tasks, algs, args.runs, options)
-    fingerprint = {**common_fingerprint(args), "functions": funcs, "algorithms": algs, "shifted": bool(args.shifted)}
+    specs = make_specs(__name__, NAME, args.seed, tasks, algs, args.runs, options,
+                       per_algorithm={a: {"params": p} for a, p in params.items()})
+    fingerprint = {**common_fingerprint(args), "functions": funcs, "algorithms": algs, "shifted": bool(args.shifted),
+                   **({"params": params} if params else {})}
     return Plan(specs, fingerprint, EXTRA_COLUMNS)
 
 

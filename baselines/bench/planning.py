@@ -22,7 +22,7 @@ import numpy as np
 
 from baselines.bench.runner import Plan, common_fingerprint, make_specs
 from baselines.bench.spec import BenchError, RunSpec
-from baselines.bench.tasks import drive, make_optimizer, resolve_scenario, scenario_task
+from baselines.bench.tasks import add_params_argument, drive, make_optimizer, parse_params, resolve_scenario, scenario_task
 
 from uavplan_env.problem import DEFAULT_ENCODING, ENCODINGS
 from uavplan_env.terms import TERMS
@@ -38,6 +38,7 @@ def add_arguments(p: Any, default: list[str]) -> None:
                    help=f"comma list of built-in scenario names or TOML paths (default {','.join(default)})")
     p.add_argument("--encoding", choices=ENCODINGS, default=DEFAULT_ENCODING,
                    help=f"waypoint encoding of the decision vector (default {DEFAULT_ENCODING})")
+    add_params_argument(p)
 
 
 def parse_scenarios(text: str | None, default: list[str]) -> tuple[list[str], dict[str, str]]:
@@ -64,12 +65,15 @@ def plan(args: Any, name: str, module: str, default: list[str]) -> Plan:
 
     algs = parse_algorithms(args.algorithms)
     scenarios, paths = parse_scenarios(args.scenarios, default)
+    params = parse_params(args.params, algs)
     specs = []
     for sc in scenarios:
         options = {"pop_size": args.pop_size, "iterations": args.iterations, "scenario": paths.get(sc, sc),
                    "encoding": args.encoding}
-        specs += make_specs(module, name, args.seed, [sc], algs, args.runs, options)
-    fingerprint = {**common_fingerprint(args), "scenarios": scenarios, "algorithms": algs, "encoding": args.encoding}
+        specs += make_specs(module, name, args.seed, [sc], algs, args.runs, options,
+                            per_algorithm={a: {"params": p} for a, p in params.items()})
+    fingerprint = {**common_fingerprint(args), "scenarios": scenarios, "algorithms": algs, "encoding": args.encoding,
+                   **({"params": params} if params else {})}
     return Plan(specs, fingerprint, EXTRA_COLUMNS)
 
 

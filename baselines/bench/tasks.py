@@ -23,7 +23,7 @@ import numpy as np
 from baselines.bench.spec import BenchError, RunOutcome, RunSpec, stable_hash
 
 __all__ = ["function_task", "resolve_function", "scenario_task", "resolve_scenario", "drive", "make_optimizer",
-           "check_algorithms"]
+           "check_algorithms", "add_params_argument", "parse_params"]
 
 
 # --------------------------------------------------------------------------- algorithms
@@ -36,6 +36,52 @@ def check_algorithms(names: list[str]) -> None:
             optimizers.get(name)
         except ModuleNotFoundError as exc:
             raise BenchError(f"algorithm {name!r} is registered but cannot be imported ({exc})") from None
+
+
+def add_params_argument(p: Any) -> None:
+    """``--params [ALGO.]KEY=VALUE ...``: algorithm constants for every run of the sweep."""
+    p.add_argument("--params", nargs="+", metavar="[ALGO.]KEY=VALUE", default=None,
+                   help="algorithm constants (each algorithm's default_params), values in YAML, e.g. "
+                        "cmaes.restarts=4 pso.vmax=3; an unscoped KEY=VALUE applies to every selected algorithm")
+
+
+def parse_params(items: list[str] | None, algorithms: list[str]) -> dict[str, dict[str, Any]]:
+    """``--params`` items -> ``{algorithm: {name: value}}`` (only the algorithms given any).
+
+    Every name must be in that algorithm's ``default_params``, and each algorithm is built once
+    with its values on a 2-D unit box, so a bad name or value is one BenchError before any run
+    starts (``x0`` depends on the dimension and is checked by the runs).
+    """
+    import yaml
+
+    import optimizers
+
+    out: dict[str, dict[str, Any]] = {}
+    for item in items or []:
+        key, eq, raw = item.partition("=")
+        scope, dot, name = key.strip().partition(".")
+        if not eq or not scope or (dot and not name):
+            raise BenchError(f"--params: {item!r} must look like [ALGO.]KEY=VALUE, e.g. cmaes.restarts=4")
+        if dot and scope.lower() not in algorithms:
+            raise BenchError(f"--params {item!r}: {scope!r} is not a selected algorithm; selected: {', '.join(algorithms)}")
+        targets, name = ([scope.lower()], name) if dot else (list(algorithms), scope)
+        try:
+            value = yaml.safe_load(raw)
+        except yaml.YAMLError:
+            raise BenchError(f"--params {item!r}: the value {raw!r} is not YAML") from None
+        for alg in targets:
+            allowed = optimizers.get(alg).default_params
+            if name not in allowed:
+                raise BenchError(f"--params {item!r}: {alg} has no parameter {name!r}; allowed: "
+                                 f"{', '.join(sorted(allowed)) or 'none'}")
+            out.setdefault(alg, {})[name] = value
+    for alg, params in out.items():
+        probe = {k: v for k, v in params.items() if k != "x0"}
+        try:
+            optimizers.create(alg, np.zeros(2), np.ones(2), pop_size=4, max_iter=1, seed=0, **probe)
+        except (TypeError, ValueError) as exc:
+            raise BenchError(f"--params for {alg}: {exc}") from None
+    return out
 
 
 def make_optimizer(spec: RunSpec, lower: np.ndarray, upper: np.ndarray) -> Any:
