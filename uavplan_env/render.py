@@ -90,7 +90,7 @@ class Renderer:
                  elev: float = 35.0, azim: float = -125.0):
         if view not in ("3d", "top"):
             raise ValueError(f"view: got {view!r}; allowed: '3d' | 'top'")
-        self.scenario = sc = load_scenario(scenario)
+        self.scenario = load_scenario(scenario)
         self.view = view
         w, h = int(size[0]), int(size[1])
         if w < 64 or h < 64:
