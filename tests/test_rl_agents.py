@@ -144,6 +144,22 @@ def test_flight_reproduces_any_path_and_return_is_minus_cost(scenario):
     assert arena.spent == 0 and arena.flight_steps == 3 * arena.n_waypoints  # the flight is not charged
 
 
+@pytest.mark.parametrize("scenario", ["paper-single", "paper-three"])
+def test_flight_of_a_one_shot_best_is_the_evaluated_path_to_the_bit(scenario):
+    """The reported path is the one the budget paid for: same waypoints, same cost, same verdict.
+    (A sequential replay rounds each waypoint by ~1 ulp: a best on the 45-degree climb limit, as
+    CMA-ES finds on paper-three, then re-scored infeasible, +penalty.)"""
+    fam = SINGLE if scenario == "paper-single" else FLEET
+    arena = Arena(fam.oneshot, 64, scenario=scenario)
+    rng = np.random.default_rng(3)
+    arena.evaluate(rng.uniform(-1, 1, (64, arena.action_dim)))
+    fl = arena.fly()
+    assert np.array_equal(fl.waypoints.reshape(arena.ledger.best_waypoints.shape), arena.ledger.best_waypoints)
+    assert fl.cost == arena.ledger.best and fl.feasible == arena.ledger.best_feasible
+    assert abs(fl.return_ + fl.cost) <= 1e-9 * fl.cost
+    assert arena.spent == 64 and fl.steps == 1 and arena.flight_steps == 1  # flown once, not charged
+
+
 def test_sequential_actions_need_no_clipping_with_the_flight_move_scale():
     sc = ue.load_scenario("paper-single")
     prob = ue.PlanningProblem(sc)

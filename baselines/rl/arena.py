@@ -173,7 +173,22 @@ class Arena:
         Not charged to the budget (counted in ``flight_steps``). ``waypoints``: ``(K, 3)`` for a
         single UAV or ``(n_uav, K, 3)``, world units. Raises ``RuntimeError`` when no path was
         evaluated yet and none is given.
+
+        When the ledger's best came from a one-shot evaluation, that very action is flown again
+        in the one-shot env instead: the same decoding gives the evaluated waypoints to the bit.
+        Replaying them as sequential moves rounds each waypoint by about an ulp, which flips the
+        verdict of a path that sits on a flight limit (an optimizer's best often does: a climb of
+        exactly 45 degrees).
         """
+        if waypoints is None and self.ledger.best_action is not None:
+            acts = np.asarray(self.ledger.best_action, dtype=np.float64).reshape(1, self.n_uav, -1)
+            env = make(self.family.oneshot, **self.env_kwargs)
+            try:
+                flight = fly(env, replay(acts), seed)
+            finally:
+                env.close()
+            self.flight_steps += flight.steps
+            return flight
         if waypoints is None:
             waypoints = self.ledger.best_waypoints
             if waypoints is None:
