@@ -341,9 +341,10 @@ def report(out: Path, rows: list[dict[str, str]], meta: dict[str, Any]) -> str:
     budget = int(fp.get("budget", 0))
     text += (f"Budget: **{budget} cost evaluations per agent and run**, counted by the env wrappers "
              "(one-shot step = 1; sequential step = 1, a full episode = n_waypoints). `best` = lowest cost "
-             "among the paths the agent evaluated; `flown` = the path it flew in the sequential env "
-             "(re-scored with PathCost; `max |gap|` = max |return + cost|). RL `policy` = the trained "
-             "policy's own greedy path (flown after the budget). `held-out`: RL zero-shot on "
+             "among the paths the agent evaluated; `flown` = that path flown again (one-shot agents: its own action "
+             "in the one-shot env, so it is the evaluated path to the bit; sequential agents: its moves replayed "
+             "in the sequential env), re-scored with PathCost (`max |gap|` = max |return + cost|). RL `policy` = the "
+             "trained policy's own greedy path (flown after the budget). `held-out`: RL zero-shot on "
              f"{fp.get('heldout', 0)} unseen procedural scenarios ({fp.get('difficulty', 'easy')}) after training "
              "on procedural scenarios with the same budget; metaheuristics search each one afresh with the full "
              "budget.\n\n")
