@@ -3,7 +3,7 @@
     python -m baselines.rl.fleet_study search --out docs/data/rl-fleet      # PPO hyperparameter search
     python -m baselines.rl.fleet_study train  --out docs/data/rl-fleet      # every algorithm x seed
     python -m baselines.rl.fleet_study meta   --out docs/data/rl-fleet      # metaheuristics, same budget
-    python -m baselines.rl.fleet_study report --out docs/data/rl-fleet      # table + learning curves
+    python -m baselines.rl.fleet_study report --out docs/data/rl-fleet      # table, learning curves, paths
 
 Every run is written to ``<out>/runs/<name>/`` as soon as it finishes and skipped when its
 ``run.json`` exists, so an interrupted study resumes where it stopped. The budget is counted in
@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import argparse
 import csv
+import gzip
+import io
 import json
 import sys
 from pathlib import Path
@@ -39,7 +41,11 @@ from uavplan_env.registration import FLEET
 SCENARIO = "paper-three"
 ENV_ID = FLEET.sequential
 ALGOS = ("ppo", "mappo", "ippo")
-METAHEURISTICS = ("sdscho", "pso")
+METAHEURISTICS = ("sdscho", "pso", "cmaes")
+#: each RL run's training episodes (env steps so far, fleet cost), gzip-compressed: 50,000 rows at 500k steps
+EPISODES = "episodes.csv.gz"
+#: each run's final fleet path, (n_uav, n_waypoints, 3) world units: the greedy policy's or the best candidate
+WAYPOINTS = "policy_waypoints.npy"
 TUNED = Path(__file__).resolve().parents[1] / "hyperparams" / "ppo-fleet-tuned.yml"
 
 #: the PPO search space (values drawn uniformly from each list)
@@ -69,9 +75,20 @@ def _episodes_csv(path: Path, steps: np.ndarray, costs: np.ndarray) -> None:
         w.writerows([[int(s), f"{c:.9g}"] for s, c in zip(steps, costs, strict=True)])
 
 
+def _compress_episodes(run: Path) -> None:
+    """``episodes.csv`` -> :data:`EPISODES` (gzip with mtime 0: the same rows give the same bytes)."""
+    src = run / "episodes.csv"
+    with open(src, "rb") as fh, open(run / EPISODES, "wb") as raw, gzip.GzipFile(
+            filename="episodes.csv", fileobj=raw, mode="wb", mtime=0) as gz:
+        gz.write(fh.read())
+    src.unlink()
+
+
 def read_episodes(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    with open(path, encoding="utf-8") as fh:
-        rows = list(csv.DictReader(fh))
+    """(env steps or evaluations, fleet cost) columns of an episodes / best-so-far CSV (``.gz`` or plain)."""
+    opener = gzip.open if Path(path).suffix == ".gz" else open
+    with opener(path, "rb") as fh:
+        rows = list(csv.DictReader(io.TextIOWrapper(fh, encoding="utf-8")))
     return np.array([int(r["env_steps"]) for r in rows]), np.array([float(r["fleet_cost"]) for r in rows])
 
 
@@ -92,6 +109,7 @@ def run_ppo(out: Path, steps: int, seed: int, hyperparams: dict[str, Any] | None
     fleet_steps, returns = read_monitor(out / "monitor")  # FleetMonitor: one row per fleet episode
     _episodes_csv(out / "episodes.csv", fleet_steps, -returns)
     ep = evaluate_folder(out, episodes=1, seed=seed)[0][0]
+    np.save(out / WAYPOINTS, np.asarray(ep.waypoints, dtype=float))
     record = {"algo": "ppo", "env_id": ENV_ID, "scenario": SCENARIO, "seed": seed, "evaluations": int(fleet_steps[-1]),
               "seconds": round(res.seconds, 1), "hyperparams": res.hyperparams, "policy_cost": ep.cost,
               "policy_feasible": ep.feasible, "policy_reason": ep.reason, "policy_return": ep.return_, "gap": ep.gap,
@@ -126,9 +144,10 @@ def search(args) -> None:
         run = out / "search" / f"trial{t:02d}"
         if not (run / "run.json").exists():
             rec = run_ppo(run, args.search_steps, 0, hp)
+            _compress_episodes(run)
             _write_json(run / "run.json", rec)
         rec = json.loads((run / "run.json").read_text())
-        score = _tail_score(run / "episodes.csv")
+        score = _tail_score(run / EPISODES)
         rows.append({"trial": t, **{k: v for k, v in hp.items() if k != "policy_kwargs"}, "net_arch": str(net),
                      "tail_median_cost": round(score, 3), "policy_cost": round(rec["policy_cost"], 3),
                      "policy_feasible": rec["policy_feasible"]})
@@ -165,6 +184,7 @@ def train_all(args) -> None:
                 rec = run_ppo(run, args.steps, seed, hyperparams_file=Path(args.tuned))
             else:
                 rec = run_marl(algo, run, args.steps, seed)
+            _compress_episodes(run)
             _write_json(run / "run.json", rec)
             print(f"  -> cost {rec['policy_cost']:.1f} feasible {rec['policy_feasible']}", flush=True)
 
@@ -183,6 +203,7 @@ def meta(args) -> None:
             keep = np.unique(np.r_[np.geomspace(1, res.budget, 200).astype(int), res.budget]) - 1
             run.mkdir(parents=True, exist_ok=True)
             _episodes_csv(run / "best_so_far.csv", evals[keep], res.curve[keep])
+            np.save(run / WAYPOINTS, np.asarray(res.flight.waypoints, dtype=float))
             _write_json(run / "run.json", {"algo": name, "scenario": SCENARIO, "seed": seed,
                                            "evaluations": res.evaluations, "seconds": round(res.seconds, 1),
                                            "best": res.best, "policy_cost": res.flight.cost,
@@ -191,17 +212,56 @@ def meta(args) -> None:
             print(f"{name} seed {seed}: {res.flight.cost:.1f} feasible {res.flight.feasible}", flush=True)
 
 
+def _cheapest_fleet(out: Path, algo: str, runs: list[dict[str, Any]]) -> str | None:
+    """``paths_<algo>.png`` (top view) of the cheapest final fleet of ``algo``'s seeds, and its row
+    of the flight table (per-UAV path length, steepest climb, largest turn), or None without waypoints."""
+    import uavplan_env as ue
+    from uavplan_env.render import save_png
+
+    best = min(runs, key=lambda r: r["policy_cost"])
+    wp = out / "runs" / f"{algo}-s{best['seed']}" / WAYPOINTS
+    if not wp.exists():
+        return None
+    waypoints = np.load(wp)
+    verdict = "feasible" if best["policy_feasible"] else f"infeasible: {best['policy_reason']}"
+    save_png(SCENARIO, out / f"paths_{algo}.png", waypoints, view="top", size=(560, 480),
+             title=f"{algo}, seed {best['seed']} (best of {len(runs)}): fleet cost {best['policy_cost']:,.1f}, {verdict}")
+    sc = ue.load_scenario(SCENARIO)
+    res = ue.PathCost(sc)(waypoints[None])
+
+    def per_uav(values: np.ndarray, fmt: str) -> str:
+        return " / ".join(format(float(v), fmt) for v in values)
+
+    return (f"| {algo} | {best['seed']} | {best['policy_cost']:,.1f} | {per_uav(res.path_length[0], '.1f')} | "
+            f"{per_uav(res.max_climb_deg[0], '.2f')} (limit {sc.climb_max_deg:g}) | "
+            f"{per_uav(res.max_turn_deg[0], '.1f')} (limit {sc.theta_max_deg:g}) |")
+
+
 def report(args) -> None:
-    """``summary.md`` (one row per algorithm) and ``learning_curves.png`` from the finished runs."""
+    """``summary.md`` (one row per algorithm), ``learning_curves.png`` and ``paths_<algo>.png`` (each
+    algorithm's cheapest final fleet) from the finished runs.
+
+    A training episode (or candidate) counts as a feasible fleet when its cost is below the
+    scenario's ``penalty``: every violated category adds at least ``penalty`` and every other term
+    is >= 0, so such a fleet is feasible (the count misses only feasible fleets that cost more
+    than ``penalty``, if any).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from uavplan_env import load_scenario
+
+    penalty = float(load_scenario(SCENARIO).penalty)
     out = Path(args.out)
     runs = [json.loads(p.read_text()) for p in sorted((out / "runs").glob("*/run.json"))]
     lines = ["| algorithm | seeds | evaluations per seed | feasible fleets (final path) | final path's fleet cost: median "
-             "(min-max) | best path evaluated within the budget: median |", "| --- | --- | --- | --- | --- | --- |"]
+             "(min-max) | best path evaluated within the budget: median | seeds that flew a feasible fleet within "
+             "the budget | evaluations to the first feasible fleet: median | last tenth of the training episodes: "
+             "median cost, feasible share |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    flight_rows: list[str | None] = []
     fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
     for algo in (*ALGOS, *METAHEURISTICS):
         mine = [r for r in runs if r["algo"] == algo]
@@ -209,36 +269,49 @@ def report(args) -> None:
             continue
         costs = np.array([r["policy_cost"] for r in mine])
         feas = sum(bool(r["policy_feasible"]) for r in mine)
-        best = []
-        curves = []
+        best, curves, tail_cost, tail_share, first = [], [], [], [], []
         for r in mine:
             run = out / "runs" / f"{algo}-s{r['seed']}"
             if algo in METAHEURISTICS:
-                x, y = read_episodes(run / "best_so_far.csv")
+                x, y = read_episodes(run / "best_so_far.csv")  # on a geometric grid of 200 points: to ~5 %
                 best.append(float(y[-1]))
                 curves.append((x, y))
             else:
-                x, y = read_episodes(run / "episodes.csv")
+                x, y = read_episodes(run / EPISODES)
                 best.append(float(y.min()))
+                tail = y[x > 0.9 * x[-1]]
+                tail_cost.append(float(np.median(tail)))
+                tail_share.append(float(np.mean(tail < penalty)))
+            if np.any(y < penalty):
+                first.append(int(x[np.argmax(y < penalty)]))
                 w = max(1, len(y) // 50)
-                med = np.array([np.median(y[max(0, i - w):i + 1]) for i in range(len(y))])
+                med = np.array([np.median(y[max(0, i - w):i + 1]) for i in range(len(y))])  # plotting only
                 curves.append((x, med))
+        flew = sum(b < penalty for b in best)
+        tail_cell = f"{np.median(tail_cost):,.1f}, {np.median(tail_share):.1%}" if tail_share else "-"
+        first_cell = f"{int(np.median(first)):,}" if first else "-"
         lines.append(f"| {algo} | {len(mine)} | {int(np.median([r['evaluations'] for r in mine])):,} | {feas} of {len(mine)} | "
-                     f"{np.median(costs):,.1f} ({costs.min():,.1f}-{costs.max():,.1f}) | {np.median(best):,.1f} |")
+                     f"{np.median(costs):,.1f} ({costs.min():,.1f}-{costs.max():,.1f}) | {np.median(best):,.1f} | "
+                     f"{flew} of {len(mine)} | {first_cell} | {tail_cell} |")
         grid = np.linspace(1, max(c[0][-1] for c in curves), 200)
         ys = np.array([np.interp(grid, x, y) for x, y in curves])
         style = "--" if algo in METAHEURISTICS else "-"
         label = f"{algo} (best so far)" if algo in METAHEURISTICS else f"{algo} (training episodes, rolling median)"
         ax.plot(grid, np.median(ys, axis=0), style, label=label)
         ax.fill_between(grid, ys.min(axis=0), ys.max(axis=0), alpha=0.15)
+        flight_rows.append(_cheapest_fleet(out, algo, mine))
+    ax.axhline(penalty, color="0.4", ls=":", lw=1, label=f"penalty {penalty:g}: below it a fleet is feasible")
     ax.set_yscale("log")
     ax.set_xlabel("cost evaluations (fleet env steps)")
     ax.set_ylabel("fleet cost (median over seeds, range shaded)")
     ax.set_title(f"{SCENARIO}: multi-agent RL vs metaheuristics")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
     fig.savefig(out / "learning_curves.png")
     plt.close(fig)
+    lines += ["", "Each algorithm's cheapest final fleet (pictures `paths_<algorithm>.png`), per UAV 1 / 2 / 3:", "",
+              "| algorithm | seed | fleet cost | path length | steepest climb or dive, degrees | largest turn, degrees |",
+              "| --- | --- | --- | --- | --- | --- |", *[r for r in flight_rows if r]]
     (out / "summary.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
     print("\n".join(lines))
 
@@ -247,7 +320,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m baselines.rl.fleet_study", description=__doc__.splitlines()[0])
     p.add_argument("step", choices=("search", "train", "meta", "report"))
     p.add_argument("--out", default="docs/data/rl-fleet")
-    p.add_argument("--steps", type=int, default=50_000, help="cost evaluations (fleet env steps) per run")
+    p.add_argument("--steps", type=int, default=500_000, help="cost evaluations (fleet env steps) per run")
     p.add_argument("--seeds", type=int, default=3, help="seeds 0 .. SEEDS-1")
     p.add_argument("--seed-from", type=int, default=0, help="train: start at this seed (split seeds over processes)")
     p.add_argument("--algos", default=",".join(ALGOS))
