@@ -168,35 +168,31 @@ class Arena:
 
     # ---------------------------------------------------------------- the report
     def fly(self, waypoints: Any = None, seed: int = 0) -> Flight:
-        """Fly ``waypoints`` (default: the ledger's best path) in the sequential env; re-score it.
+        """Fly ``waypoints`` (default: the ledger's best path) again and re-score it.
 
         Not charged to the budget (counted in ``flight_steps``). ``waypoints``: ``(K, 3)`` for a
         single UAV or ``(n_uav, K, 3)``, world units. Raises ``RuntimeError`` when no path was
         evaluated yet and none is given.
 
-        When the ledger's best came from a one-shot evaluation, that very action is flown again
-        in the one-shot env instead: the same decoding gives the evaluated waypoints to the bit.
-        Replaying them as sequential moves rounds each waypoint by about an ulp, which flips the
+        Given waypoints, or a best from sequential episodes, are flown as moves in the sequential
+        env. When the ledger's best came from a one-shot evaluation, that very action is flown in
+        the one-shot env: the same decoding gives the evaluated waypoints to the bit. Replaying
+        them as sequential moves rounds each waypoint by about an ulp, which flips the
         verdict of a path that sits on a flight limit (an optimizer's best often does: a climb of
         exactly 45 degrees).
         """
         if waypoints is None and self.ledger.best_action is not None:
             acts = np.asarray(self.ledger.best_action, dtype=np.float64).reshape(1, self.n_uav, -1)
             env = make(self.family.oneshot, **self.env_kwargs)
-            try:
-                flight = fly(env, replay(acts), seed)
-            finally:
-                env.close()
-            self.flight_steps += flight.steps
-            return flight
-        if waypoints is None:
-            waypoints = self.ledger.best_waypoints
+        else:
             if waypoints is None:
-                raise RuntimeError("no path has been evaluated yet: nothing to fly")
-        w = np.asarray(waypoints, dtype=np.float64).reshape(self.n_uav, self.n_waypoints, 3)
-        move_scale = float(self.n_waypoints + 1)
-        acts = sequential_actions(self.scenario, w, move_scale)
-        env = make(self.family.sequential, **{**self.env_kwargs, "move_scale": move_scale})
+                waypoints = self.ledger.best_waypoints
+                if waypoints is None:
+                    raise RuntimeError("no path has been evaluated yet: nothing to fly")
+            w = np.asarray(waypoints, dtype=np.float64).reshape(self.n_uav, self.n_waypoints, 3)
+            move_scale = float(self.n_waypoints + 1)
+            acts = sequential_actions(self.scenario, w, move_scale)
+            env = make(self.family.sequential, **{**self.env_kwargs, "move_scale": move_scale})
         try:
             flight = fly(env, replay(acts), seed)
         finally:
