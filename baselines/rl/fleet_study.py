@@ -212,7 +212,7 @@ def meta(args) -> None:
             print(f"{name} seed {seed}: {res.flight.cost:.1f} feasible {res.flight.feasible}", flush=True)
 
 
-def _cheapest_fleet(out: Path, algo: str, runs: list[dict[str, Any]]) -> str | None:
+def _cheapest_fleet(out: Path, sc: Any, algo: str, runs: list[dict[str, Any]]) -> str | None:
     """``paths_<algo>.png`` (top view) of the cheapest final fleet of ``algo``'s seeds, and its row
     of the flight table (per-UAV path length, steepest climb, largest turn), or None without waypoints."""
     import uavplan_env as ue
@@ -224,9 +224,8 @@ def _cheapest_fleet(out: Path, algo: str, runs: list[dict[str, Any]]) -> str | N
         return None
     waypoints = np.load(wp)
     verdict = "feasible" if best["policy_feasible"] else f"infeasible: {best['policy_reason']}"
-    save_png(SCENARIO, out / f"paths_{algo}.png", waypoints, view="top", size=(560, 480),
+    save_png(sc, out / f"paths_{algo}.png", waypoints, view="top", size=(560, 480),
              title=f"{algo}, seed {best['seed']} (best of {len(runs)}): fleet cost {best['policy_cost']:,.1f}, {verdict}")
-    sc = ue.load_scenario(SCENARIO)
     res = ue.PathCost(sc)(waypoints[None])
 
     def per_uav(values: np.ndarray, fmt: str) -> str:
@@ -253,7 +252,8 @@ def report(args) -> None:
 
     from uavplan_env import load_scenario
 
-    penalty = float(load_scenario(SCENARIO).penalty)
+    sc = load_scenario(SCENARIO)
+    penalty = float(sc.penalty)
     out = Path(args.out)
     runs = [json.loads(p.read_text()) for p in sorted((out / "runs").glob("*/run.json"))]
     lines = ["| algorithm | seeds | evaluations per seed | feasible fleets (final path) | final path's fleet cost: median "
@@ -299,7 +299,7 @@ def report(args) -> None:
         label = f"{algo} (best so far)" if algo in METAHEURISTICS else f"{algo} (training episodes, rolling median)"
         ax.plot(grid, np.median(ys, axis=0), style, label=label)
         ax.fill_between(grid, ys.min(axis=0), ys.max(axis=0), alpha=0.15)
-        flight_rows.append(_cheapest_fleet(out, algo, mine))
+        flight_rows.append(_cheapest_fleet(out, sc, algo, mine))
     ax.axhline(penalty, color="0.4", ls=":", lw=1, label=f"penalty {penalty:g}: below it a fleet is feasible")
     ax.set_yscale("log")
     ax.set_xlabel("cost evaluations (fleet env steps)")
