@@ -22,7 +22,8 @@ import numpy as np
 
 from baselines.bench.runner import Plan, common_fingerprint, make_specs
 from baselines.bench.spec import BenchError, RunSpec
-from baselines.bench.tasks import add_params_argument, drive, make_optimizer, parse_params, resolve_scenario, scenario_task
+from baselines.bench.tasks import (add_params_argument, drive, make_optimizer, parse_params, resolve_scenario,
+                                   scenario_task)
 
 from uavplan_env.problem import DEFAULT_ENCODING, ENCODINGS
 from uavplan_env.terms import TERMS
@@ -66,12 +67,12 @@ def plan(args: Any, name: str, module: str, default: list[str]) -> Plan:
     algs = parse_algorithms(args.algorithms)
     scenarios, paths = parse_scenarios(args.scenarios, default)
     params = parse_params(args.params, algs)
+    per_algorithm = {a: {"params": p} for a, p in params.items()}
     specs = []
     for sc in scenarios:
         options = {"pop_size": args.pop_size, "iterations": args.iterations, "scenario": paths.get(sc, sc),
                    "encoding": args.encoding}
-        specs += make_specs(module, name, args.seed, [sc], algs, args.runs, options,
-                            per_algorithm={a: {"params": p} for a, p in params.items()})
+        specs += make_specs(module, name, args.seed, [sc], algs, args.runs, options, per_algorithm)
     fingerprint = {**common_fingerprint(args), "scenarios": scenarios, "algorithms": algs, "encoding": args.encoding,
                    **({"params": params} if params else {})}
     return Plan(specs, fingerprint, EXTRA_COLUMNS)
