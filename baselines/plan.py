@@ -15,7 +15,7 @@ Before planning it prints the cost terms of the straight start-goal path and a f
 detours (the calibration of errata E6). ``--algorithm straight`` skips the optimizer and reports
 the straight path itself. ``--animate`` also writes ``fleet.gif`` (the fleet flying its paths on
 the shared clock, :func:`uavplan_env.render.animate_fleet`), ``--html`` writes ``plan.html`` (an
-interactive 3-D view, :func:`uavplan_env.render_html.save_html`; needs the ``viz`` extra).
+interactive 3-D view, :func:`uavplan_env.render.html.save_html`; needs the ``viz`` extra).
 
 Every argument is checked before any work starts (the scenario is loaded, the optimizer built,
 ``--out`` probed); a mistake ends in one line naming the argument. The progress bar is live on a
@@ -148,7 +148,7 @@ def _usage(message: str) -> SystemExit:
 def _prepare(args):
     """Check every argument before any work: -> (scenario, problem). Raises SystemExit(one line)."""
     import uavplan_env as ue
-    from uavplan_env.problem import DEFAULT_ENCODING, ENCODINGS
+    from uavplan_env.cost.problem import DEFAULT_ENCODING, ENCODINGS
     from uavplan_env.render import GIF_FPS, MAX_FRAMES
 
     for name in ("seed", "pop_size", "iterations", "max_evals", "fps"):  # argparse types check these for the CLI
@@ -237,7 +237,7 @@ def _prepare(args):
 def run(args) -> int:
     from baselines.progress import progress_bar
     from uavplan_env import TERMS, render
-    from uavplan_env.calibration import reference_paths
+    from uavplan_env.cost.calibration import reference_paths
 
     sc, problem = _prepare(args)
     say = (lambda *a, **k: None) if args.quiet else print
@@ -391,7 +391,7 @@ def run(args) -> int:
         anim = render.animate_fleet(sc, W, out / "fleet.gif", fps=args.fps, seconds=args.gif_seconds, title=title)
         written.append(anim.path)
     if args.html:
-        from uavplan_env.render_html import save_html
+        from uavplan_env.render.html import save_html
 
         written.append(save_html(sc, out / "plan.html", paths, labels=labels, title=title))
 

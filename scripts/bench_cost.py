@@ -34,8 +34,8 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 import uavplan_env as ue
-from uavplan_env import spline
 from uavplan_env.cost import raw_from_samples
+from uavplan_env.world import spline
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import uavplan_env as ue
-from uavplan_env.calibration import reference_paths
+from uavplan_env.cost.calibration import reference_paths
 
 BACKENDS = ["numpy", "numba"]
 FLAT = ue.HeightGrid(np.zeros((2, 2)), (0.0, 100.0, 0.0, 100.0))
@@ -30,7 +30,7 @@ def straight(sc):
 
 def polyline(sc, pts, n=None):
     """Waypoints spread along a polyline start -> pts -> goal (for one UAV)."""
-    from uavplan_env.calibration import via_waypoints
+    from uavplan_env.cost.calibration import via_waypoints
 
     return via_waypoints(sc, [pts])
 

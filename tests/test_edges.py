@@ -114,7 +114,7 @@ def test_random_scenario_bad_seed_difficulty_fleet_are_named(args, name, allowed
 
 
 def test_max_separation_is_a_necessary_bound():
-    from uavplan_env.procedural import max_separation
+    from uavplan_env.world.procedural import max_separation
 
     assert max_separation(1) == float("inf")
     assert ue.random_scenario(0, "hard", 1, safe_separation=1e6).n_uav == 1  # no pair to separate

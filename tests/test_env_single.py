@@ -13,11 +13,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import uavplan_env as ue
-from uavplan_env import spline
 from uavplan_env.envs import UAVPathEnv
 from uavplan_env.envs.config import EnvConfig, EnvConfigError
 from uavplan_env.envs.info import reason_code, reason_codes, reason_string, reason_table
 from uavplan_env.envs.observation import observation_size
+from uavplan_env.world import spline
 
 IDS = ["uavplan/UAVPath-v0", "uavplan/UAVPathOneShot-v0"]
 K = 5  # waypoints in most tests: short episodes, same code paths

@@ -8,8 +8,7 @@ import shutil
 from pathlib import Path
 
 import pytest
-
-from baselines.rl.fleet_study import MIN_STEPS, main
+from fleet_study import MIN_STEPS, main
 
 DATA = Path(__file__).resolve().parents[1] / "docs" / "data" / "rl-fleet-batched"
 

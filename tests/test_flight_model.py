@@ -11,9 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import uavplan_env as ue
-from uavplan_env import cost as cost_mod
-from uavplan_env import spline
-from uavplan_env.calibration import reference_paths
+from uavplan_env.cost import path_cost as cost_mod
+from uavplan_env.cost.calibration import reference_paths
+from uavplan_env.world import spline
 
 BACKENDS = ["numpy", "numba"]
 FLAT = ue.HeightGrid(np.zeros((2, 2)), (0.0, 100.0, 0.0, 100.0))
@@ -111,7 +111,7 @@ def test_one_over_steep_interval_is_flagged_climb(backend):
             n_waypoints=10,
             n_samples=200,
         )
-        from uavplan_env.calibration import via_waypoints
+        from uavplan_env.cost.calibration import via_waypoints
 
         W = via_waypoints(sc, [[(40.0, 0.0, 10.0), (60.0, 0.0, 10.0 + rise), (100.0, 0.0, 10.0 + rise)]])
         res = ue.PathCost(sc, backend=backend)(W)

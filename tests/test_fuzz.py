@@ -54,7 +54,7 @@ def _peak_ok(before: int) -> bool:
 
 
 def _doc(name: str) -> dict:
-    with (resources.files("uavplan_env") / "scenarios" / f"{name}.toml").open("rb") as fh:
+    with (resources.files("uavplan_env.scenario") / "builtin" / f"{name}.toml").open("rb") as fh:
         return tomllib.load(fh)
 
 
@@ -166,7 +166,7 @@ def _to_toml(doc: dict) -> str | None:
 def mutated_text(draw) -> bytes:
     """The TOML text of a built-in with bytes inserted, deleted or replaced."""
     name = draw(st.sampled_from(BUILTINS))
-    raw = bytearray((resources.files("uavplan_env") / "scenarios" / f"{name}.toml").read_bytes())
+    raw = bytearray((resources.files("uavplan_env.scenario") / "builtin" / f"{name}.toml").read_bytes())
     for _ in range(draw(st.integers(1, 4))):
         i = draw(st.integers(0, len(raw)))
         op = draw(st.sampled_from(["insert", "delete", "replace"]))

@@ -50,3 +50,47 @@ def test_unknown_attribute_is_an_attribute_error() -> None:
 
     with pytest.raises(AttributeError, match="no attribute 'nope'"):
         uavplan_env.nope  # noqa: B018
+
+
+# The layering of docs/architecture.md: a subpackage imports only the subpackages below it (and the
+# shared top-level modules: errors, terms, _backend, _kernels), in every import of every module,
+# function-level imports included.
+_BELOW = {
+    "scenario": set(),
+    "world": {"scenario"},
+    "cost": {"scenario", "world"},
+    "render": {"scenario", "world", "cost"},
+    "envs": {"scenario", "world", "cost", "render"},
+}
+
+
+def _imported_subpackages(path) -> set[str]:
+    import ast
+
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        names = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names = [node.module] + (
+                [f"{node.module}.{a.name}" for a in node.names] if node.module == "uavplan_env" else []
+            )
+        for name in names:
+            parts = name.split(".")
+            if parts[0] == "uavplan_env" and len(parts) > 1:
+                found.add(parts[1])
+    return found
+
+
+@pytest.mark.parametrize("package", sorted(_BELOW))
+def test_subpackages_import_only_the_layers_below(package: str) -> None:
+    from pathlib import Path
+
+    import uavplan_env
+
+    root = Path(uavplan_env.__file__).parent
+    others = set(_BELOW) | {"torchrl", "multi_uav_v0", "registration"}
+    for path in sorted((root / package).glob("*.py")):
+        upward = (_imported_subpackages(path) & others) - _BELOW[package] - {package}
+        assert not upward, f"{path.relative_to(root)} imports {sorted(upward)} (above {package!r})"

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import uavplan_env as ue
-from uavplan_env import render
+from uavplan_env.render import static as render
 
 
 @pytest.mark.parametrize("view", ["3d", "top"])
@@ -142,7 +142,7 @@ def test_save_html_is_self_contained_with_the_scene(tmp_path):
     import subprocess
 
     pytest.importorskip("plotly")
-    from uavplan_env.render_html import save_html
+    from uavplan_env.render.html import save_html
 
     sc = ue.load_scenario("paper-three")
     W = ue.PlanningProblem(sc).straight_line()

@@ -18,7 +18,7 @@ pytestmark = pytest.mark.skipif(not (DATA / "summary.md").exists(), reason="the 
 
 
 def test_fleet_table_is_rendered_from_the_committed_runs(tmp_path):
-    from baselines.rl.fleet_study import main
+    from fleet_study import main
 
     shutil.copytree(DATA / "runs", tmp_path / "runs")
     assert main(["report", "--out", str(tmp_path)]) == 0
@@ -36,7 +36,8 @@ def test_every_committed_policy_path_was_flown_and_rescored():
 
 
 def test_search_table_and_tuned_file_agree():
-    from baselines.rl.fleet_study import TUNED
+    from fleet_study import TUNED
+
     from uavplan_env.registration import FLEET
 
     with open(DATA / "ppo_search.csv", encoding="utf-8") as fh:

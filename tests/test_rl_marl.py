@@ -250,8 +250,7 @@ def test_batched_fleet_study_runs_are_what_docs_results_reports(tmp_path):
     import shutil
 
     import numpy as np
-
-    from baselines.rl.fleet_study import main
+    from fleet_study import main
 
     runs = [json.loads(p.read_text()) for p in sorted((BATCHED / "runs").glob("*/run.json"))]
     assert runs and all(r["env_form"] == "FleetTorchEnv" and r["evaluations"] == 500_000 for r in runs)

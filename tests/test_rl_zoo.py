@@ -88,14 +88,15 @@ def test_fleet_entries_are_marked_as_not_zoo_runnable():
 
 def test_tuned_fleet_entry_builds_shared_policy_ppo():
     """ppo-fleet-tuned.yml (the searched entry of docs/results.md) is a valid ppo.yml-style entry."""
-    from baselines.rl.fleet_study import TUNED
+    from fleet_study import TUNED
+
     from baselines.rl.train import make_env, make_model
     from uavplan_env.registration import FLEET
 
     hp = zoo.load_hyperparams("ppo", FLEET.sequential, {"n_envs": 1}, path=TUNED)
     assert hp["gamma"] == 1.0 and "NOT" not in str(hp)
     text = TUNED.read_text(encoding="utf-8")
-    assert "python -m baselines.rl.fleet_study search" in text and "not for rl-zoo3" in text
+    assert ".venv/bin/python scripts/fleet_study.py search" in text and "not for rl-zoo3" in text
     venv = make_env(FLEET.sequential, 1, seed=0, normalize=hp["normalize"], gamma=hp["gamma"])
     model = make_model("ppo", venv, hp, seed=0, fleet=True)
     assert model.n_steps == hp["n_steps"] and model.batch_size == hp["batch_size"]

@@ -10,12 +10,14 @@ import numpy as np
 import pytest
 
 import uavplan_env as ue
+from uavplan_env.scenario.spec import scenario_from_dict
+from uavplan_env.world.procedural import DIFFICULTIES
 
 BUILTINS = ["crossing-fleet", "dense-threats", "paper-single", "paper-three"]
 
 
 def _doc(name: str = "paper-single") -> dict:
-    with (resources.files("uavplan_env") / "scenarios" / f"{name}.toml").open("rb") as fh:
+    with (resources.files("uavplan_env.scenario") / "builtin" / f"{name}.toml").open("rb") as fh:
         return tomllib.load(fh)
 
 
@@ -138,14 +140,14 @@ BAD = [
 def test_bad_input_raises_one_clear_error(mutate, pattern):
     doc = mutate(copy.deepcopy(_doc()))
     with pytest.raises(ue.ScenarioError, match=pattern):
-        ue.scenario.scenario_from_dict(doc)
+        scenario_from_dict(doc)
 
 
 def test_fleet_goals_must_be_separated():
     doc = _doc("paper-three")
     doc["uav"][1]["goal"] = [98.0, 99.0, 69.0]
     with pytest.raises(ue.ScenarioError, match=r"goals.*UAVs 0 and 1 are .* apart.*safe_separation"):
-        ue.scenario.scenario_from_dict(doc)
+        scenario_from_dict(doc)
 
 
 def test_unknown_name_or_missing_file():
@@ -175,7 +177,7 @@ def test_random_scenario_valid_and_seeded(difficulty, n_uav):
     c = ue.random_scenario(8, difficulty, n_uav=n_uav)
     assert a == b and a != c
     assert a.n_uav == n_uav
-    cfg = ue.procedural.DIFFICULTIES[difficulty]
+    cfg = DIFFICULTIES[difficulty]
     assert a.peaks.shape[0] == cfg["peaks"] and a.radars.shape[0] == cfg["radars"]
     assert a.theta_max_deg == cfg["theta"]
     # a valid Scenario (re-validated through replace) whose cost model works
@@ -290,7 +292,7 @@ def test_a_huge_grid_is_refused_from_its_header(tmp_path):
 def test_limits_are_checked_before_the_pairwise_work():
     import time
 
-    from uavplan_env.fields import LIMITS
+    from uavplan_env.scenario.fields import LIMITS
 
     n = LIMITS["starts"] + 1
     t0 = time.perf_counter()

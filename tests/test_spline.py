@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.interpolate import BSpline
 
-from uavplan_env import spline
+from uavplan_env.world import spline
 
 
 def test_basis_shape_partition_of_unity_and_cache():

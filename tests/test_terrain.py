@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from scipy.interpolate import RegularGridInterpolator
 
 import uavplan_env as ue
-from uavplan_env.terrain import baseline_height, bilinear, peaks_height
+from uavplan_env.scenario.terrain import baseline_height, bilinear, peaks_height
 
 ONES = (1.0,) * 7
 

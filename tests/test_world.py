@@ -118,7 +118,7 @@ def test_bad_input_named():
 def _random_paths(name, n, seed):
     """n random fleets: the straight line plus noise of spreads from tiny to map-wide."""
     import optimizers
-    from uavplan_env.calibration import reference_paths
+    from uavplan_env.cost.calibration import reference_paths
 
     sc = ue.load_scenario(name)
     rng = np.random.default_rng(seed)
@@ -196,7 +196,7 @@ def test_cost_climb_and_turn_exactly_at_the_limit(backend):
 # ---------------------------------------------------------------------- PathCost.score_polylines
 @pytest.mark.parametrize("name", BUILT_INS)
 def test_two_point_polyline_scores_like_the_straight_path(name):
-    from uavplan_env.calibration import reference_paths
+    from uavplan_env.cost.calibration import reference_paths
 
     sc = ue.load_scenario(name)
     cost = ue.PathCost(sc)

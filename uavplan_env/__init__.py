@@ -25,8 +25,8 @@ _LAZY: dict[str, str] = {
     "TERMS": "uavplan_env.cost",
     "CostResult": "uavplan_env.cost",
     "PathCost": "uavplan_env.cost",
-    "PlanningProblem": "uavplan_env.problem",
-    "random_scenario": "uavplan_env.procedural",
+    "PlanningProblem": "uavplan_env.cost.problem",
+    "random_scenario": "uavplan_env.world.procedural",
     "DEFAULTS": "uavplan_env.scenario",
     "HeightGrid": "uavplan_env.scenario",
     "Scenario": "uavplan_env.scenario",
@@ -34,12 +34,12 @@ _LAZY: dict[str, str] = {
     "list_scenarios": "uavplan_env.scenario",
     "load_scenario": "uavplan_env.scenario",
     "save_scenario": "uavplan_env.scenario",
-    "Terrain": "uavplan_env.terrain",
+    "Terrain": "uavplan_env.scenario.terrain",
     "World": "uavplan_env.world",
     "FleetVectorEnv": "uavplan_env.envs.fleet_vector",
 }
-# Submodules reachable as attributes (``ue.render``, ``ue.multi_uav_v0``), loaded on first use.
-_SUBMODULES = ("render", "render_html", "multi_uav_v0", "envs", "registration")
+# Subpackages and modules reachable as attributes (``ue.render``, ``ue.multi_uav_v0``), loaded on first use.
+_SUBMODULES = ("scenario", "world", "cost", "render", "envs", "multi_uav_v0", "registration")
 
 __all__ = sorted(_LAZY)
 

@@ -10,7 +10,7 @@ cheap bounding-box prefilters before each exact segment test. The per-fleet func
 stages named after the reference's functions (``arc_length_samples``, ``sample_terms``,
 ``segment_terms``, ``turn_terms``, ``clock_positions``, ``separation_terms``), each inlined into
 the fused pass and tested against its twin (tests/test_cost_backends.py). It reads the scenario as one
-:class:`~uavplan_env.compiled.CompiledScenario` argument and indexes violations by the codes of
+:class:`~uavplan_env.world.compiled.CompiledScenario` argument and indexes violations by the codes of
 :mod:`uavplan_env.terms`.
 
 Two drivers share one per-fleet function: ``fleet_serial`` (small populations, e.g. an RL env
@@ -32,11 +32,11 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from uavplan_env.raw import RawTerms
+from uavplan_env.cost.raw import RawTerms
 from uavplan_env.terms import CLIMB, NOFLY, OUT_OF_MAP, RADAR, TERRAIN, TURN
 
 if TYPE_CHECKING:
-    from uavplan_env.compiled import CompiledScenario
+    from uavplan_env.world.compiled import CompiledScenario
 
 # Fork safety: the default GNU OpenMP layer aborts a forked child ("fork() called from a process
 # already using GNU OpenMP"), and multiprocessing forks on Linux. The workqueue layer is
@@ -629,7 +629,7 @@ def world_segments(
 
 
 def raw_numba(cs: CompiledScenario, C: np.ndarray) -> tuple[RawTerms, np.ndarray]:
-    """The raw per-UAV quantities (:class:`~uavplan_env.raw.RawTerms`) and the arc-length samples
+    """The raw per-UAV quantities (:class:`~uavplan_env.cost.raw.RawTerms`) and the arc-length samples
     of control points ``C`` (pop, n_uav, n_control, 3), from the fused numba kernel."""
     P, U = C.shape[:2]
     out = RawTerms.empty(P, U)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from uavplan_env.problem import DEFAULT_ENCODING
+from uavplan_env.cost.problem import DEFAULT_ENCODING
 
 __all__ = ["render_best_paths"]
 

@@ -5,7 +5,7 @@ A task is a scenario (built-in name such as ``paper-single``, ``paper-three``, `
 decision vector for the whole fleet (the paper plans the three UAVs jointly), whose total cost is
 the sum of the per-UAV costs, in the waypoint encoding ``--encoding`` (``free``: x, y, z per
 waypoint; ``corridor``: lateral offset and altitude at fixed stations of each start-goal axis; see
-:mod:`uavplan_env.problem`). The best vector is re-evaluated once for its terms and feasibility.
+:mod:`uavplan_env.cost.problem`). The best vector is re-evaluated once for its terms and feasibility.
 
 Extra columns: ``n_uav``, ``feasible`` (0/1), ``reason`` (violated categories, "" if feasible),
 ``per_uav`` (the per-UAV costs, ``;``-separated), ``fleet_average`` (total / n_uav, the paper's
@@ -39,7 +39,7 @@ from baselines.bench.tasks import (
     resolve_scenario,
     scenario_task,
 )
-from uavplan_env.problem import DEFAULT_ENCODING, ENCODINGS
+from uavplan_env.cost.problem import DEFAULT_ENCODING, ENCODINGS
 from uavplan_env.terms import TERMS
 
 TERM_COLUMNS = list(TERMS)

@@ -15,7 +15,7 @@ import numpy as np
 
 from baselines.bench import stats
 from baselines.bench.report import column, curves_of, fmt, group, md_table, ordered, plot_box, plot_curves
-from uavplan_env.problem import DEFAULT_ENCODING
+from uavplan_env.cost.problem import DEFAULT_ENCODING
 from uavplan_env.terms import TERMS
 
 __all__ = ["function_report", "planning_report", "header", "budget_block", "file_slug"]

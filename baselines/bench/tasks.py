@@ -185,4 +185,4 @@ def scenario_task(key: str, encoding: str | None = None) -> Any:
     """The :class:`uavplan_env.PlanningProblem` of a scenario key in ``encoding`` (cached per process)."""
     import uavplan_env as ue
 
-    return ue.PlanningProblem(ue.load_scenario(key), encoding=encoding or ue.problem.DEFAULT_ENCODING)
+    return ue.PlanningProblem(ue.load_scenario(key), encoding=encoding or ue.cost.DEFAULT_ENCODING)

@@ -1,4 +1,4 @@
-# Shared-policy PPO on uavplan/MultiUAVPath-v0 (paper-three), tuned by `python -m baselines.rl.fleet_study search --trials 6 --search-steps 10000`
+# Shared-policy PPO on uavplan/MultiUAVPath-v0 (paper-three), tuned by `.venv/bin/python scripts/fleet_study.py search --trials 6 --search-steps 10000`
 # (random search, seed 0; best of 6 trials by the median fleet cost of the last fifth of the training episodes: trial 4, see docs/data/rl-fleet/ppo_search.csv). Ours: a PettingZoo id, not for rl-zoo3.
 uavplan/MultiUAVPath-v0:
   n_timesteps: 300000

@@ -123,7 +123,7 @@ def fit_waypoints(sc: ue.Scenario, polylines: list[np.ndarray]) -> np.ndarray:
     of 8 * n_samples points equally spaced along each polyline, is closest to those points in least
     squares (start and goal fixed). The fit smooths corners, so it may break feasibility: callers
     score it (``PathCost``) and report its verdict."""
-    from uavplan_env import spline
+    from uavplan_env.world import spline
 
     m = 8 * sc.n_samples
     B = spline.basis_matrix(sc.n_waypoints + 2, m)  # (m, n_control) at u = j / (m - 1)

@@ -129,8 +129,8 @@ def sequential_actions(scenario: Any, waypoints: np.ndarray, move_scale: float) 
     clipped to [-1, 1]; with ``move_scale >= K + 1`` no clipping is ever needed.
     ``tests/test_rl_agents.py`` checks that the flown waypoints equal the requested ones.
     """
-    from uavplan_env import spline
     from uavplan_env.envs.core import map_span  # the env's own span, so max_move matches
+    from uavplan_env.world import spline
 
     w = np.asarray(waypoints, dtype=np.float64)
     m, k_total, _ = w.shape

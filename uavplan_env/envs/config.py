@@ -55,7 +55,7 @@ import numpy as np
 from uavplan_env.envs.observation import check_layout
 from uavplan_env.envs.rendering import check_render_mode
 from uavplan_env.errors import EnvConfigError, UnknownArgumentError
-from uavplan_env.fields import N_WAYPOINTS
+from uavplan_env.scenario.fields import N_WAYPOINTS
 
 __all__ = [
     "check_flag",

@@ -10,7 +10,7 @@ Two ways to build a path, both scored by the one cost model :class:`uavplan_env.
       w_k     = clip(nominal + a * max_move, lower_k, upper_k)
 
   with ``g[0..K+1]`` the Greville abscissae of the model's clamped B-spline over
-  ``[start, w_0 .. w_{K-1}, goal]`` (``uavplan_env.spline.greville``), so ``nominal`` is where
+  ``[start, w_0 .. w_{K-1}, goal]`` (``uavplan_env.world.spline.greville``), so ``nominal`` is where
   the straight line from ``p`` to the goal would put waypoint ``k``; ``a`` in [-1, 1]^3,
   ``max_move = move_scale * (map_upper - map_lower) / (K + 1)`` (world
   units, per axis) and ``[lower_k, upper_k]`` the :class:`uavplan_env.PlanningProblem` box of
@@ -39,11 +39,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from uavplan_env import spline
+from uavplan_env.world import spline
 
 if TYPE_CHECKING:
     from uavplan_env.cost import CostResult, PathCost
-    from uavplan_env.problem import PlanningProblem
+    from uavplan_env.cost.problem import PlanningProblem
     from uavplan_env.scenario import Scenario
 
 

@@ -16,7 +16,7 @@ from uavplan_env.envs.rendering import RENDER_FPS, RENDER_MODES, EnvRenderer
 
 if TYPE_CHECKING:
     from uavplan_env.cost import PathCost
-    from uavplan_env.problem import PlanningProblem
+    from uavplan_env.cost.problem import PlanningProblem
     from uavplan_env.scenario import Scenario
 
 RESET_OPTIONS = ("scenario",)

@@ -93,7 +93,7 @@ class UAVPathEnv(SingleUAVBase):
         w_k = clip(p + (goal - p) * (g[k+1] - g[k]) / (1 - g[k]) + a * max_move, lower_k, upper_k)
 
     with ``g`` the Greville abscissae of the model's clamped B-spline over start, K waypoints and
-    goal (``uavplan_env.spline.greville(K + 2)``), ``max_move = move_scale * (map_upper -
+    goal (``uavplan_env.world.spline.greville(K + 2)``), ``max_move = move_scale * (map_upper -
     map_lower) / (K + 1)`` per axis (world units) and ``[lower_k, upper_k]`` the
     :class:`uavplan_env.PlanningProblem` box of waypoint ``k``. The action 0 keeps straight on;
     all-zero actions fly exactly ``PlanningProblem.straight_line()``. Actions outside [-1, 1] are

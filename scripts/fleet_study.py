@@ -1,10 +1,10 @@
 """Do the multi-agent baselines fly? Shared-policy PPO, MAPPO and IPPO on ``paper-three``.
 
-    python -m baselines.rl.fleet_study search --out docs/data/rl-fleet      # PPO hyperparameter search
-    python -m baselines.rl.fleet_study train  --out docs/data/rl-fleet      # every algorithm x seed
-    python -m baselines.rl.fleet_study meta   --out docs/data/rl-fleet      # metaheuristics, same budget
-    python -m baselines.rl.fleet_study report --out docs/data/rl-fleet      # table, learning curves, paths
-    python -m baselines.rl.fleet_study time --steps 20000 --out docs/data/rl-fleet-batched  # MAPPO on both env forms
+    .venv/bin/python scripts/fleet_study.py search --out docs/data/rl-fleet      # PPO hyperparameter search
+    .venv/bin/python scripts/fleet_study.py train  --out docs/data/rl-fleet      # every algorithm x seed
+    .venv/bin/python scripts/fleet_study.py meta   --out docs/data/rl-fleet      # metaheuristics, same budget
+    .venv/bin/python scripts/fleet_study.py report --out docs/data/rl-fleet      # table, learning curves, paths
+    .venv/bin/python scripts/fleet_study.py time --steps 20000 --out docs/data/rl-fleet-batched  # MAPPO on both env forms
 
 Every run is written to ``<out>/runs/<name>/`` as soon as it finishes and skipped when its
 ``run.json`` exists, so an interrupted study resumes where it stopped. The budget is counted in
@@ -52,7 +52,7 @@ MIN_STEPS = 2_000
 EPISODES = "episodes.csv.gz"
 #: each run's final fleet path, (n_uav, n_waypoints, 3) world units: the greedy policy's or the best candidate
 WAYPOINTS = "policy_waypoints.npy"
-TUNED = Path(__file__).resolve().parents[1] / "hyperparams" / "ppo-fleet-tuned.yml"
+TUNED = Path(__file__).resolve().parents[1] / "baselines" / "hyperparams" / "ppo-fleet-tuned.yml"
 
 #: the PPO search space (values drawn uniformly from each list)
 SEARCH_SPACE: dict[str, list[Any]] = {  # hyperparameter -> its candidate values
@@ -206,7 +206,7 @@ def search(args) -> None:
             entry[k] = best[k]
     entry["policy_kwargs"] = {"net_arch": yaml.safe_load(best["net_arch"])}
     header = (
-        f"# Shared-policy PPO on {ENV_ID} ({SCENARIO}), tuned by `python -m baselines.rl.fleet_study search "
+        f"# Shared-policy PPO on {ENV_ID} ({SCENARIO}), tuned by `.venv/bin/python scripts/fleet_study.py search "
         f"--trials {args.trials} --search-steps {args.search_steps}`\n# (random search, seed 0; best of "
         f"{args.trials} trials by the median fleet cost of the last fifth of the training episodes: trial "
         f"{best['trial']}, see docs/data/rl-fleet/ppo_search.csv). Ours: a PettingZoo id, not for rl-zoo3.\n"
@@ -434,7 +434,7 @@ def report(args) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m baselines.rl.fleet_study", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="scripts/fleet_study.py", description=__doc__.splitlines()[0])
     p.add_argument("step", choices=("search", "train", "meta", "report", "time"))
     p.add_argument("--out", default="docs/data/rl-fleet")
     p.add_argument(

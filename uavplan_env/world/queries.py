@@ -22,7 +22,7 @@ One set of rules. The functions below (:func:`terrain_gap`, :func:`box_excess`,
 :func:`uavplan_env.cost.raw_from_samples`, the numpy reference of the cost model, computes
 its verdicts by calling them on the arc-length samples and their intervals, and the numba kernel
 of :mod:`uavplan_env._kernels` is the compiled twin of that reference, reading the same
-:class:`~uavplan_env.compiled.CompiledScenario` limits (tests/test_cost.py compares them to
+:class:`~uavplan_env.world.compiled.CompiledScenario` limits (tests/test_cost.py compares them to
 float rounding; tests/test_world.py checks the cost's verdicts against these queries on
 thousands of random paths per built-in scenario). A planner that checks its motions with a
 ``World`` of the scenario therefore uses the cost's own rules.
@@ -31,7 +31,7 @@ thousands of random paths per built-in scenario). A planner that checks its moti
 (and no-fly heights) grow by ``margin`` and the terrain clearance by ``margin``; the map box
 is not shrunk (starts and goals may sit on it). ``World(sc)`` (margin 0) is the cost's world.
 
-Limits at the limit: an interval within :data:`~uavplan_env.compiled.LIMIT_TOL` radians of
+Limits at the limit: an interval within :data:`~uavplan_env.world.compiled.LIMIT_TOL` radians of
 ``climb_max`` or ``theta_max`` passes ("must not exceed"), so a 45.000-degree climb is not
 flagged through the rounding of ``tan(45 deg)``.
 """
@@ -44,10 +44,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from uavplan_env._backend import select_backend
-from uavplan_env.compiled import CompiledScenario, compile_scenario
 from uavplan_env.scenario import Scenario, load_scenario
+from uavplan_env.scenario.terrain import ground_height
 from uavplan_env.terms import CATEGORIES, CLIMB, NOFLY, OUT_OF_MAP, RADAR, TERRAIN
-from uavplan_env.terrain import ground_height
+from uavplan_env.world.compiled import CompiledScenario, compile_scenario
 
 __all__ = [
     "Verdict",

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, DTypeLike
 
-from uavplan_env import spline
+from uavplan_env.world import spline
 
 if TYPE_CHECKING:
     from uavplan_env.scenario import Scenario

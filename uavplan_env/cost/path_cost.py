@@ -108,11 +108,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from uavplan_env import spline
 from uavplan_env._backend import numba_available, select_backend
-from uavplan_env.compiled import WAYPOINT_LIMIT, CompiledScenario, compile_scenario
-from uavplan_env.raw import RawTerms
+from uavplan_env.cost.raw import RawTerms
 from uavplan_env.scenario import Scenario, load_scenario
+from uavplan_env.scenario.terrain import Terrain
 from uavplan_env.terms import (
     CATEGORIES,
     CATEGORY_TERM,
@@ -127,16 +126,17 @@ from uavplan_env.terms import (
     TERRAIN,
     TURN,
 )
-from uavplan_env.terrain import Terrain
 from uavplan_env.world import (
     box_excess,
     climb_excess,
     nofly_d2,
     radar_d2,
     seg_point_d2,
+    spline,
     terrain_gap,
     turn_cos,
 )
+from uavplan_env.world.compiled import WAYPOINT_LIMIT, CompiledScenario, compile_scenario
 
 __all__ = [
     "CATEGORIES",
@@ -218,7 +218,7 @@ def _nesting(x: Any) -> int:
 class PathCost:
     """The batched cost model of one scenario.
 
-    ``PathCost(sc)`` compiles the scenario once (:func:`~uavplan_env.compiled.compile_scenario`:
+    ``PathCost(sc)`` compiles the scenario once (:func:`~uavplan_env.world.compiled.compile_scenario`:
     threat tables, terrain data, limits, the dense spline basis); ``cost(waypoints)`` returns a
     :class:`CostResult`. ``waypoints`` is (pop, n_uav, n_waypoints, 3) or (n_uav, n_waypoints, 3)
     (then pop = 1), world units.

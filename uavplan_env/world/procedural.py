@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from uavplan_env.scenario import Scenario, ScenarioError
-from uavplan_env.terrain import Terrain
+from uavplan_env.scenario.terrain import Terrain
 
 __all__ = ["DIFFICULTIES", "max_separation", "random_scenario"]
 

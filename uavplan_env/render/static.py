@@ -9,7 +9,7 @@
 
 * :func:`animate_fleet` writes an animated GIF of the fleet flying its paths on the shared clock
   (:func:`fleet_positions`), with the separation circles and the time.
-* :func:`uavplan_env.render_html.save_html` (plotly, the ``viz`` extra) writes an interactive
+* :func:`uavplan_env.render.html.save_html` (plotly, the ``viz`` extra) writes an interactive
   3-D HTML page.
 
 ``paths``: waypoints ``(n_uav, n_waypoints, 3)`` (smoothed by the scenario's B-spline before
@@ -32,9 +32,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
-from uavplan_env import spline
 from uavplan_env.scenario import Scenario, load_scenario
-from uavplan_env.terrain import Terrain
+from uavplan_env.scenario.terrain import Terrain
+from uavplan_env.world import spline
 
 if TYPE_CHECKING:
     from mpl_toolkits.mplot3d import Axes3D

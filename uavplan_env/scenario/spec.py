@@ -51,7 +51,7 @@ from typing import Any, cast
 
 import numpy as np
 
-from uavplan_env.fields import (
+from uavplan_env.scenario.fields import (
     LIMITS,
     MAX_ABS,
     MAX_PENALTY,
@@ -62,15 +62,15 @@ from uavplan_env.fields import (
     ScenarioError,
     check_regular_file,
 )
-from uavplan_env.fields import as_choice as _as_choice
-from uavplan_env.fields import as_float as _as_float
-from uavplan_env.fields import as_int as _as_int
-from uavplan_env.fields import as_range as _as_range
-from uavplan_env.fields import as_table as _as_table
-from uavplan_env.fields import field_error as _err
-from uavplan_env.fields import is_sequence as _is_sequence
-from uavplan_env.fields import shorten as _short
-from uavplan_env.terrain import HeightGrid, Terrain
+from uavplan_env.scenario.fields import as_choice as _as_choice
+from uavplan_env.scenario.fields import as_float as _as_float
+from uavplan_env.scenario.fields import as_int as _as_int
+from uavplan_env.scenario.fields import as_range as _as_range
+from uavplan_env.scenario.fields import as_table as _as_table
+from uavplan_env.scenario.fields import field_error as _err
+from uavplan_env.scenario.fields import is_sequence as _is_sequence
+from uavplan_env.scenario.fields import shorten as _short
+from uavplan_env.scenario.terrain import HeightGrid, Terrain
 
 __all__ = [
     "DEFAULTS",
@@ -373,7 +373,7 @@ class Scenario:
         return hash(tuple(parts))
 
     def to_dict(self, grid_path: str | None = None) -> dict[str, Any]:
-        """The TOML document as a dict, table by table from the one schema (``uavplan_env.fields.SCHEMA``);
+        """The TOML document as a dict, table by table from the one schema (``uavplan_env.scenario.fields.SCHEMA``);
         ``grid_path`` is written for a height grid."""
         d: dict[str, Any] = {name: getattr(self, name) for name in TOP_LEVEL}
         for table, entries in SCHEMA.items():
@@ -506,7 +506,7 @@ def scenario_from_dict(doc: dict[str, Any], base_dir: Path | None = None) -> Sce
 
 
 def _builtin_dir() -> Traversable:
-    return resources.files("uavplan_env") / "scenarios"
+    return resources.files("uavplan_env.scenario") / "builtin"
 
 
 def list_scenarios() -> list[str]:

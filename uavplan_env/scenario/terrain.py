@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from uavplan_env.fields import (
+from uavplan_env.scenario.fields import (
     LIMITS,
     MAX_ABS,
     ScenarioError,

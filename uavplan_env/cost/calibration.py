@@ -12,8 +12,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from uavplan_env import spline
 from uavplan_env.scenario import Scenario
+from uavplan_env.world import spline
 
 __all__ = ["PAPER_SINGLE_DETOURS", "reference_paths", "via_waypoints"]
 
@@ -65,7 +65,7 @@ def _generic_detours(sc: Scenario) -> dict[str, np.ndarray]:
 
 def reference_paths(sc: Scenario) -> dict[str, np.ndarray]:
     """Name -> (n_uav, n_waypoints, 3): the straight path first, then hand-made detours."""
-    from uavplan_env.problem import PlanningProblem
+    from uavplan_env.cost.problem import PlanningProblem
 
     paths = {"straight": PlanningProblem(sc, backend="numpy").straight_line()}
     if sc.name == "paper-single" and sc.n_uav == 1:

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from uavplan_env.render import UAV_COLOURS, PathsLike, as_fleets, terrain_mesh
+from uavplan_env.render.static import UAV_COLOURS, PathsLike, as_fleets, terrain_mesh
 from uavplan_env.scenario import Scenario, load_scenario
 
 __all__ = ["figure", "save_html"]
