@@ -113,12 +113,12 @@ def test_kernel_stages_match_the_reference_functions(name: str, kernels: Any) ->
             want = (height, *terrain, *box)
             for g, w in zip(got, want, strict=True):
                 np.testing.assert_allclose(g, w[p, u], rtol=1e-10, atol=1e-12)
-            got = kernels.segment_terms(S[p, u], cs, seg[p, u])
+            got = kernels.segment_terms(S[p, u], cs, seg[p, u], u)
             want = (length, *radar, *nofly, *climb)
             for g, w in zip(got, want, strict=True):
                 np.testing.assert_allclose(g, w[p, u], rtol=1e-10, atol=1e-12)
             np.testing.assert_allclose(seg[p, u], np.linalg.norm(np.diff(S[p, u], axis=0), axis=-1), rtol=1e-14)
-            got = kernels.turn_terms(S[p, u], seg[p, u], cs)
+            got = kernels.turn_terms(S[p, u], seg[p, u], cs, u)
             # the largest angle is acos(min cos): near a straight line one ulp of the cosine
             # (1.1e-16) moves it by sqrt(2.2e-16) ~ 1.5e-8 rad, hence its looser tolerance
             for g, w, tol in zip(got, (curve, *turn), (1e-12, 0, 1e-12, 1e-7), strict=True):
@@ -129,13 +129,14 @@ def test_kernel_stages_match_the_reference_functions(name: str, kernels: Any) ->
         return
     pos = cost.clock_positions(cs, S)
     pair_viol, pair_depth = cost.separation_terms(cs, pos)
+    act = np.ones(U, dtype=bool)
     for p in range(P):
         kpos = np.empty((U, n, 3))
-        kernels.clock_positions(S[p], length[p], seg[p], cs.synchronous, kpos)
+        kernels.clock_positions(S[p], length[p], seg[p], cs.synchronous, cs.speed_ratio, act, kpos)
         np.testing.assert_allclose(kpos, pos[p], rtol=0, atol=1e-9 * span)
         pv = np.zeros((U, U), dtype=bool)
         pd = np.zeros((U, U))
-        kernels.separation_terms(pos[p], cs.safe_separation, pv, pd)
+        kernels.separation_terms(pos[p], cs.safe_separation, act, pv, pd)
         np.testing.assert_array_equal(pv, pair_viol[p])
         np.testing.assert_allclose(pd, pair_depth[p], rtol=1e-10, atol=1e-12)
 

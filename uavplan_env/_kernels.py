@@ -304,17 +304,19 @@ def sample_terms(
 
 @njit(cache=True, inline="always")
 def segment_terms(
-    Su: np.ndarray, cs: CompiledScenario, seg_u: np.ndarray
+    Su: np.ndarray, cs: CompiledScenario, seg_u: np.ndarray, u: int
 ) -> tuple[float, bool, float, bool, float, bool, float, float]:
-    """Per-interval quantities of one path's samples Su (n, 3): (length, radar violated, radar
-    depth, no-fly violated, no-fly depth, climb violated, climb depth, steepest angle in rad),
-    exact segment tests with bounding-box prefilters; writes the interval lengths into seg_u (n-1,)."""
+    """Per-interval quantities of one path's samples Su (n, 3) of UAV ``u`` (whose climb limit
+    applies): (length, radar violated, radar depth, no-fly violated, no-fly depth, climb violated,
+    climb depth, steepest angle in rad), exact segment tests with bounding-box prefilters; writes
+    the interval lengths into seg_u (n-1,)."""
     radars = cs.radars
     nofly = cs.nofly
     nr = radars.shape[0]
     nn = nofly.shape[0]
     nseg = Su.shape[0] - 1
-    tan2 = cs.tan_climb_max * cs.tan_climb_max
+    tan2 = cs.tan_climb_max[u] * cs.tan_climb_max[u]
+    climb_max = cs.climb_max[u]
     L = 0.0
     rsum = 0.0
     rbad = False
@@ -340,7 +342,7 @@ def segment_terms(
             dz2 = dz * dz
             if dz2 > tan2 * h2:
                 cbad = True
-                csum += max(math.atan2(abs(dz), math.sqrt(h2)) - cs.climb_max, 0.0)
+                csum += max(math.atan2(abs(dz), math.sqrt(h2)) - climb_max, 0.0)
             if dz2 > smax * h2:  # steepest interval by its squared slope dz^2 / h^2
                 smax = dz2 / h2 if h2 > 0.0 else math.inf
         xlo = min(x0, x0 + dx)
@@ -360,9 +362,12 @@ def segment_terms(
 
 
 @njit(cache=True, inline="always")
-def turn_terms(Su: np.ndarray, seg_u: np.ndarray, cs: CompiledScenario) -> tuple[float, bool, float, float]:
-    """The turning angles of one path's samples Su (n, 3), interval lengths seg_u (n-1,):
-    (J_curve, turn violated, turn depth, largest angle in rad); degenerate intervals skipped."""
+def turn_terms(Su: np.ndarray, seg_u: np.ndarray, cs: CompiledScenario, u: int) -> tuple[float, bool, float, float]:
+    """The turning angles of one path's samples Su (n, 3) of UAV ``u`` (whose turn limit applies),
+    interval lengths seg_u (n-1,): (J_curve, turn violated, turn depth, largest angle in rad);
+    degenerate intervals skipped."""
+    cos_max = cs.cos_theta_max[u]
+    theta_max = cs.theta_max[u]
     cv = 0.0
     ex = 0.0
     bad = False
@@ -384,9 +389,9 @@ def turn_terms(Su: np.ndarray, seg_u: np.ndarray, cs: CompiledScenario) -> tuple
             c = min(max(c, -1.0), 1.0)
             cv += 1.0 - c
             cmin = min(cmin, c)
-            if c < cs.cos_theta_max:
+            if c < cos_max:
                 bad = True
-                ex += max(math.acos(c) - cs.theta_max, 0.0)
+                ex += max(math.acos(c) - theta_max, 0.0)
         ax = bx
         ay = by
         az = bz
@@ -396,20 +401,35 @@ def turn_terms(Su: np.ndarray, seg_u: np.ndarray, cs: CompiledScenario) -> tuple
 
 
 @njit(cache=True, inline="always")
-def clock_positions(Sp: np.ndarray, Lp: np.ndarray, seg: np.ndarray, synchronous: bool, pos: np.ndarray) -> None:
-    """Where each UAV of one fleet is at the shared clock's ticks: pos (U, n, 3) from its samples
-    Sp (U, n, 3), lengths Lp (U,) and interval lengths seg (U, n-1)."""
+def clock_positions(
+    Sp: np.ndarray,
+    Lp: np.ndarray,
+    seg: np.ndarray,
+    synchronous: bool,
+    ratio: np.ndarray,
+    act: np.ndarray,
+    pos: np.ndarray,
+) -> None:
+    """Where each active UAV of one fleet is at the shared clock's ticks: pos (U, n, 3) from its
+    samples Sp (U, n, 3), lengths Lp (U,), interval lengths seg (U, n-1), speed ratios ``ratio``
+    (U,) (``CompiledScenario.speed_ratio``) and active flags ``act`` (U,) bool; the clock ends at
+    the last active UAV's arrival, ``max_u Lp[u] / ratio[u]``. An inactive UAV's rows are not
+    written."""
     U, n = Sp.shape[0], Sp.shape[1]
     Lmax = 0.0
     for u in range(U):
-        Lmax = max(Lmax, Lp[u])
+        if act[u]:
+            Lmax = max(Lmax, Lp[u] / ratio[u])
     for u in range(U):
+        if not act[u]:
+            continue
         Lu = Lp[u]
+        Lr = Lmax * ratio[u]
         k = 0
         c0 = 0.0
         for j in range(n):
             tau = j / (n - 1)
-            s = tau * Lu if synchronous else min(tau * Lmax, Lu)
+            s = tau * Lu if synchronous else min(tau * Lr, Lu)
             while k < n - 2 and c0 + seg[u, k] <= s:
                 c0 += seg[u, k]
                 k += 1
@@ -421,13 +441,16 @@ def clock_positions(Sp: np.ndarray, Lp: np.ndarray, seg: np.ndarray, synchronous
 
 
 @njit(cache=True, inline="always")
-def separation_terms(pos: np.ndarray, safe: float, pv: np.ndarray, pd: np.ndarray) -> None:
+def separation_terms(pos: np.ndarray, safe: float, act: np.ndarray, pv: np.ndarray, pd: np.ndarray) -> None:
     """Pair verdicts pv (U, U) and depths pd (U, U), upper triangle, of one fleet's clock positions
-    pos (U, n, 3): the exact closest approach over each tick interval against ``safe``."""
+    pos (U, n, 3): the exact closest approach over each tick interval against ``safe``; a pair
+    with an inactive UAV (``act`` (U,) bool) is not written (it stays clear)."""
     U, n = pos.shape[0], pos.shape[1]
     safe2 = safe * safe
     for i in range(U):
         for jj in range(i + 1, U):
+            if not (act[i] and act[jj]):
+                continue
             bad = False
             dsum = 0.0
             for j in range(n - 1):
@@ -451,6 +474,7 @@ def _fleet_one(
     p: int,
     C: np.ndarray,
     cs: CompiledScenario,
+    active: np.ndarray,
     consts: np.ndarray,
     pinv: np.ndarray,
     scratch: np.ndarray,
@@ -465,20 +489,23 @@ def _fleet_one(
     max_climb: np.ndarray,
     max_turn: np.ndarray,
 ) -> None:
-    """Every raw quantity of fleet ``p`` (cost.raw_numpy): the stages above, in the reference's order."""
+    """Every raw quantity of fleet ``p`` (cost.raw_numpy): the stages above, in the reference's order.
+    An inactive UAV (``active[p, u]`` False) is sampled but scored nothing (its outputs stay 0)."""
     U = C.shape[1]
     n = S.shape[2]
     seg = np.empty((U, n - 1))
     for u in range(U):
         Su = S[p, u]
         arc_length_samples(C[p, u], cs.dense_first, cs.dense_weights, cs.dense_spans, scratch, Su)
+        if not active[p, u]:
+            continue
         zvar, tbad, tdepth, obad, odepth = sample_terms(Su, cs, consts, pinv)
         height[p, u] = zvar
         viol[p, u, TERRAIN] = tbad
         depth[p, u, TERRAIN] = tdepth
         viol[p, u, OUT_OF_MAP] = obad
         depth[p, u, OUT_OF_MAP] = odepth
-        L, rbad, rdepth, nbad, ndepth, cbad, cdepth, cmax = segment_terms(Su, cs, seg[u])
+        L, rbad, rdepth, nbad, ndepth, cbad, cdepth, cmax = segment_terms(Su, cs, seg[u], u)
         length[p, u] = L
         viol[p, u, RADAR] = rbad
         depth[p, u, RADAR] = rdepth
@@ -487,7 +514,7 @@ def _fleet_one(
         viol[p, u, CLIMB] = cbad
         depth[p, u, CLIMB] = cdepth
         max_climb[p, u] = cmax
-        cv, turn_bad, turn_depth, tmax = turn_terms(Su, seg[u], cs)
+        cv, turn_bad, turn_depth, tmax = turn_terms(Su, seg[u], cs, u)
         curve[p, u] = cv
         viol[p, u, TURN] = turn_bad
         depth[p, u, TURN] = turn_depth
@@ -495,8 +522,8 @@ def _fleet_one(
     if U < 2:
         return
     pos = np.empty((U, n, 3))
-    clock_positions(S[p], length[p], seg, cs.synchronous, pos)
-    separation_terms(pos, cs.safe_separation, pair_viol[p], pair_depth[p])
+    clock_positions(S[p], length[p], seg, cs.synchronous, cs.speed_ratio, active[p], pos)
+    separation_terms(pos, cs.safe_separation, active[p], pair_viol[p], pair_depth[p])
 
 
 @njit(cache=True)
@@ -519,6 +546,7 @@ def terrain_tables(cs: CompiledScenario) -> tuple[np.ndarray, np.ndarray]:
 def fleet_serial(
     C: np.ndarray,
     cs: CompiledScenario,
+    active: np.ndarray,
     S: np.ndarray,
     length: np.ndarray,
     height: np.ndarray,
@@ -537,6 +565,7 @@ def fleet_serial(
             p,
             C,
             cs,
+            active,
             consts,
             pinv,
             scratch,
@@ -557,6 +586,7 @@ def fleet_serial(
 def fleet_parallel(
     C: np.ndarray,
     cs: CompiledScenario,
+    active: np.ndarray,
     S: np.ndarray,
     length: np.ndarray,
     height: np.ndarray,
@@ -575,6 +605,7 @@ def fleet_parallel(
             p,
             C,
             cs,
+            active,
             consts,
             pinv,
             scratch,
@@ -593,12 +624,13 @@ def fleet_parallel(
 
 @njit(cache=True)
 def world_segments(
-    cs: CompiledScenario, A: np.ndarray, B: np.ndarray, resolution: float, limits: bool, flags: np.ndarray
+    cs: CompiledScenario, A: np.ndarray, B: np.ndarray, resolution: float, limits: bool, uav: int, flags: np.ndarray
 ) -> None:
     """Flags (N, n_categories) of the straight segments A -> B (N, 3) by the kernel's own tests
-    (what ``World.segments_free`` computes; ``resolution`` <= 0: terrain at the ends only)."""
+    (what ``World.segments_free`` computes; ``resolution`` <= 0: terrain at the ends only; the
+    climb limit of UAV ``uav``)."""
     consts, pinv = terrain_tables(cs)
-    tan2 = cs.tan_climb_max * cs.tan_climb_max
+    tan2 = cs.tan_climb_max[uav] * cs.tan_climb_max[uav]
     for i in range(A.shape[0]):
         x0, y0, z0 = A[i, 0], A[i, 1], A[i, 2]
         dx, dy, dz = B[i, 0] - x0, B[i, 1] - y0, B[i, 2] - z0
@@ -628,15 +660,17 @@ def world_segments(
             flags[i, CLIMB] = dz * dz > tan2 * (dx * dx + dy * dy)
 
 
-def raw_numba(cs: CompiledScenario, C: np.ndarray) -> tuple[RawTerms, np.ndarray]:
+def raw_numba(cs: CompiledScenario, C: np.ndarray, active: np.ndarray | None = None) -> tuple[RawTerms, np.ndarray]:
     """The raw per-UAV quantities (:class:`~uavplan_env.cost.raw.RawTerms`) and the arc-length samples
-    of control points ``C`` (pop, n_uav, n_control, 3), from the fused numba kernel."""
+    of control points ``C`` (pop, n_uav, n_control, 3), from the fused numba kernel; ``active``
+    (pop, n_uav) bool or None (all): an inactive UAV's quantities are 0 and it is in no pair."""
     P, U = C.shape[:2]
     out = RawTerms.empty(P, U)
     S = np.empty((P, U, cs.n_samples, 3))
     args = (
         np.ascontiguousarray(C),
         cs,
+        np.ones((P, U), dtype=np.bool_) if active is None else np.ascontiguousarray(active, dtype=np.bool_),
         S,
         out.length,
         out.height,

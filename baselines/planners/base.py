@@ -152,7 +152,8 @@ def plan_fleet(name: str, plan_one: PlanOne, scenario: ue.Scenario | str, settin
         info: dict[str, Any] = {"replans": 0}
         V = None
         for attempt in range(MAX_REPLANS + 1):
-            V, info_u = plan_one(world, sc.starts[u], sc.goals[u], settings, avoid, settings.seed + 1000 * u + attempt)
+            seed = settings.seed + 1000 * u + attempt
+            V, info_u = plan_one(world.for_uav(u), sc.starts[u], sc.goals[u], settings, avoid, seed)  # u's limits
             info.update(info_u)
             info["replans"] = attempt
             if V is None or u == 0:
@@ -173,7 +174,7 @@ def plan_fleet(name: str, plan_one: PlanOne, scenario: ue.Scenario | str, settin
 def _conflicts(sc: ue.Scenario, polylines: list[np.ndarray], margin: float) -> np.ndarray:
     """(m, 4) spheres at the earlier UAVs' clock positions where the last UAV of ``polylines``
     comes closer than ``safe_separation`` (the cost's rule: positions on the shared clock)."""
-    sub = sc.replace(starts=[p[0] for p in polylines], goals=[p[-1] for p in polylines])
+    sub = sc.subfleet(np.arange(len(polylines)))  # UAVs 0..u, with their own speeds
     cost = ue.PathCost(sub)
     res = cost.score_polylines(polylines, return_samples=True)
     pos = clock_positions(cost.compiled, res.samples)[0]  # (U, n, 3)

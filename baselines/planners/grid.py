@@ -32,7 +32,8 @@ __all__ = ["plan_one"]
 
 def _offsets(tan_climb_max: float) -> np.ndarray:
     """The grid moves whose climb passes the cost's check ``|dz| <= tan_climb_max * horizontal``
-    (``CompiledScenario.tan_climb_max``: the one place the limit is read, tolerance included)."""
+    (``World.tan_climb_max``, the planned UAV's entry of ``CompiledScenario.tan_climb_max``: the one
+    place the limit is read, tolerance included)."""
     out = []
     for d in itertools.product((-1, 0, 1), repeat=3):
         h = math.hypot(d[0], d[1])
@@ -88,7 +89,7 @@ def plan_one(
     info: dict[str, Any] = {"cells": int(P.shape[0]), "free_cells": int(free.sum())}
     if a is None or b is None:
         return None, info
-    mcp = MCP_Geometric(costs, offsets=_offsets(world.compiled.tan_climb_max))
+    mcp = MCP_Geometric(costs, offsets=_offsets(world.tan_climb_max))
     cum, _ = mcp.find_costs([a], [b])
     if not np.isfinite(cum[b]):
         return None, info

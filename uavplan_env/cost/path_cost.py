@@ -111,6 +111,7 @@ from numpy.typing import ArrayLike
 from uavplan_env._backend import numba_available, select_backend
 from uavplan_env.cost.raw import RawTerms
 from uavplan_env.scenario import Scenario, load_scenario
+from uavplan_env.scenario.fields import shorten
 from uavplan_env.scenario.terrain import Terrain
 from uavplan_env.terms import (
     CATEGORIES,
@@ -280,16 +281,50 @@ class PathCost:
         assert S is not None  # asked for
         return S
 
+    def _active(self, active: Any, pop: int) -> np.ndarray | None:
+        """``active`` (None, or bool (n_uav,) / (pop, n_uav)) checked and broadcast to (pop, n_uav)."""
+        if active is None:
+            return None
+        A = np.asarray(active)
+        want = f"({self.n_uav},) or ({pop}, {self.n_uav})"
+        if A.dtype != np.bool_:
+            raise ValueError(
+                f"active: expected a bool array, got dtype {A.dtype}; allowed: None (every UAV) or bool "
+                f"of shape {want}, True where the UAV flies"
+            )
+        if A.shape not in ((self.n_uav,), (pop, self.n_uav)):
+            raise ValueError(f"active: expected shape {want}, got {A.shape}; allowed: None or a bool array {want}")
+        A = np.broadcast_to(A, (pop, self.n_uav))
+        empty = np.flatnonzero(~A.any(axis=1))
+        if empty.size:
+            raise ValueError(
+                f"active: fleet(s) {shorten(empty.tolist())} have no active UAV; allowed: at least one True per fleet"
+            )
+        return A
+
     # ------------------------------------------------------------------ evaluation
-    def __call__(self, waypoints: ArrayLike, return_samples: bool = False) -> CostResult:
+    def __call__(self, waypoints: ArrayLike, return_samples: bool = False, active: Any = None) -> CostResult:
+        """The :class:`CostResult` of ``waypoints`` (pop, n_uav, n_waypoints, 3) or (n_uav,
+        n_waypoints, 3); ``return_samples``: also return the sampled paths.
+
+        ``active``: None (every UAV flies) or a bool array (n_uav,) or (pop, n_uav), True where the
+        UAV flies. An inactive UAV contributes nothing: its per-UAV terms, depths, diagnostics and
+        total are 0, it is feasible with reason "", it is in no separation pair, and the shared
+        clock ends at the last ACTIVE UAV's arrival; the fleet's total, feasibility and reason are
+        those of its active UAVs, equal (to float rounding) to the cost of
+        ``scenario.subfleet(np.flatnonzero(mask))`` on their waypoints. Its waypoints are still
+        checked (finite) and sampled (``samples``). A fleet with no active UAV is refused
+        (ValueError naming ``active``): a fleet is at least one UAV, as in a Scenario.
+        """
         W = self._check(waypoints)
         P, U = W.shape[:2]
+        A = self._active(active, P)
         step = max(1, CHUNK_PATHS // U)
         raws, samples = [], []
         for a in range(
             0, max(P, 1), step
         ):  # memory-bounded chunks, never fleets (an empty population: one empty chunk)
-            raw, chunk = self._raw(self.control_points(W[a : a + step]))
+            raw, chunk = self._raw(self.control_points(W[a : a + step]), None if A is None else A[a : a + step])
             raws.append(raw)
             if return_samples:
                 samples.append(chunk)
@@ -346,7 +381,7 @@ class PathCost:
                 V[p, u, a.shape[0] :] = a[-1]
         return np.clip(V, -WAYPOINT_LIMIT, WAYPOINT_LIMIT)
 
-    def score_polylines(self, polylines: Any, return_samples: bool = False) -> CostResult:
+    def score_polylines(self, polylines: Any, return_samples: bool = False, active: Any = None) -> CostResult:
         """Score polylines exactly as waypoint splines are scored (a planner's output).
 
         ``polylines``: one fleet, i.e. ``n_uav`` arrays (k_u, 3) (vertex counts may differ; an
@@ -356,22 +391,24 @@ class PathCost:
         itself, no smoothing), and every term, verdict, depth and flight diagnostic is computed
         from those samples by the same rules as :meth:`__call__` (the numpy reference, which the
         numba kernel matches to float rounding). Returns a :class:`CostResult` with pop fleets.
+        ``active``: as in :meth:`__call__`.
         """
         V = self.polylines_array(polylines)
         P, U, k, _ = V.shape
+        A = self._active(active, P)
         R = V.reshape(P * U, k, 3)
         cum = np.concatenate(
             [np.zeros((P * U, 1)), np.cumsum(np.linalg.norm(np.diff(R, axis=1), axis=-1), axis=1)], axis=1
         )
         S = _interp_rows(cum, cum[:, -1:] * np.linspace(0.0, 1.0, self.n_samples), R).reshape(P, U, self.n_samples, 3)
-        return self.assemble(raw_from_samples(self.compiled, S), S if return_samples else None)
+        return self.assemble(raw_from_samples(self.compiled, S, A), S if return_samples else None)
 
-    def _raw(self, C: np.ndarray) -> tuple[RawTerms, np.ndarray]:
+    def _raw(self, C: np.ndarray, active: np.ndarray | None = None) -> tuple[RawTerms, np.ndarray]:
         if self.backend == "numba":
             from uavplan_env import _kernels
 
-            return _kernels.raw_numba(self.compiled, C)
-        return raw_numpy(self.compiled, C)
+            return _kernels.raw_numba(self.compiled, C, active)
+        return raw_numpy(self.compiled, C, active)
 
     def assemble(self, raw: RawTerms, samples: np.ndarray | None = None) -> CostResult:
         """The :class:`CostResult` of raw per-UAV quantities ``raw`` (from either backend):
@@ -504,7 +541,7 @@ def segment_terms(
     none: tuple[np.ndarray, np.ndarray] = (np.zeros((P, U), dtype=bool), np.zeros((P, U)))
     radar = _zone_terms(radar_d2(cs, p0, d), cs.radars[:, 2], n - 1) if cs.radars.shape[0] else none
     nofly = _zone_terms(nofly_d2(cs, p0, d), cs.nofly[:, 2], n - 1) if cs.nofly.shape[0] else none
-    climb_bad, climb_depth, slope = climb_excess(cs, d)
+    climb_bad, climb_depth, slope = climb_excess(cs, d, None)
     return (
         length,
         radar,
@@ -516,18 +553,23 @@ def segment_terms(
 def turn_terms(cs: CompiledScenario, S: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """J_curve (P, U) of the sampled paths S (P, U, n, 3) and (violated, depth, largest angle in
     rad) of the turn limit, by :func:`~uavplan_env.world.turn_cos`."""
-    cos, turn_bad = turn_cos(cs, S)
+    cos, turn_bad = turn_cos(cs, S, None)
     curve = (1.0 - cos).sum(axis=-1)
-    turn_depth = np.where(turn_bad, np.maximum(np.arccos(cos) - cs.theta_max, 0.0), 0.0).sum(axis=-1)
+    turn_depth = np.where(turn_bad, np.maximum(np.arccos(cos) - cs.theta_max[:, None], 0.0), 0.0).sum(axis=-1)
     max_turn = np.arccos(cos.min(axis=-1, initial=1.0))
     return curve, (np.asarray(turn_bad.any(axis=-1)), turn_depth, max_turn)
 
 
-def clock_positions(cs: CompiledScenario, S: np.ndarray) -> np.ndarray:
+def clock_positions(cs: CompiledScenario, S: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
     """(pop, n_uav, n_samples, 3): where each UAV is at the shared clock's ticks j = 0..n-1 (the
-    positions J_m compares), flying its sampled path S (pop, n_uav, n_samples, 3) at the common
-    speed: at arc length ``j/(n-1) * max_u L_u``, hovering at its goal once arrived (or at
-    ``j/(n-1) * L_u`` with synchronous timing)."""
+    positions J_m compares), flying its sampled path S (pop, n_uav, n_samples, 3) at its own
+    constant speed v_u: the clock runs until the last arrival, ``T = max_u L_u / v_u``, and at tick
+    j UAV u is at arc length ``min(j/(n-1) * T * v_u, L_u)``, hovering at its goal once arrived
+    (computed with ``cs.speed_ratio`` = v_u / max v, so that equal speeds give exactly
+    ``min(j/(n-1) * max_u L_u, L_u)``); with synchronous timing at ``j/(n-1) * L_u`` (all arrive
+    together, speeds unused). ``active`` (pop, n_uav) bool or None (all): the clock ends at the
+    last active UAV's arrival (an inactive UAV's rows are computed on that clock but compared with
+    nothing)."""
     P, U, n, _ = S.shape
     seglen = np.linalg.norm(np.diff(S, axis=-2), axis=-1)
     cum = np.concatenate([np.zeros((P, U, 1)), np.cumsum(seglen, axis=-1)], axis=-1)
@@ -536,20 +578,26 @@ def clock_positions(cs: CompiledScenario, S: np.ndarray) -> np.ndarray:
     if cs.synchronous:
         q = L[..., None] * tau
     else:
-        q = np.minimum(L.max(axis=1)[:, None, None] * tau, L[..., None])
+        arrive = L / cs.speed_ratio  # (P, U) arrival times in units of the fastest UAV
+        T = (arrive if active is None else np.where(active, arrive, 0.0)).max(axis=1)
+        q = np.minimum((T[:, None] * cs.speed_ratio)[..., None] * tau, L[..., None])
     return _interp_rows(cum.reshape(P * U, n), q.reshape(P * U, n), S.reshape(P * U, n, 3)).reshape(P, U, n, 3)
 
 
-def raw_numpy(cs: CompiledScenario, C: np.ndarray) -> tuple[RawTerms, np.ndarray]:
-    """The raw per-UAV quantities of control points C (pop, n_uav, n_control, 3), and the samples."""
+def raw_numpy(cs: CompiledScenario, C: np.ndarray, active: np.ndarray | None = None) -> tuple[RawTerms, np.ndarray]:
+    """The raw per-UAV quantities of control points C (pop, n_uav, n_control, 3), and the samples;
+    ``active`` as in :func:`raw_from_samples`."""
     S = arc_length_samples(cs, C)
-    return raw_from_samples(cs, S), S
+    return raw_from_samples(cs, S, active), S
 
 
-def separation_terms(cs: CompiledScenario, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def separation_terms(
+    cs: CompiledScenario, pos: np.ndarray, active: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """(violated (P, U, U) bool, depth (P, U, U)) of every UAV pair i < j (upper triangle) from the
     clock positions pos (P, U, n, 3) (:func:`clock_positions`): the exact closest approach of the
-    pair's relative motion over each tick interval against ``safe_separation``."""
+    pair's relative motion over each tick interval against ``safe_separation``. ``active`` (P, U)
+    bool or None (all): a pair with an inactive UAV is clear (depth 0)."""
     P, U = pos.shape[:2]
     pair_viol = np.zeros((P, U, U), dtype=bool)
     pair_depth = np.zeros((P, U, U))
@@ -561,13 +609,19 @@ def separation_terms(cs: CompiledScenario, pos: np.ndarray) -> tuple[np.ndarray,
             inside = d2 < safe * safe
             pair_viol[:, i, j] = inside.any(axis=-1)
             pair_depth[:, i, j] = np.where(inside, safe - np.sqrt(d2), 0.0).mean(axis=-1)
+    if active is not None:
+        both = active[:, :, None] & active[:, None, :]
+        pair_viol &= both
+        pair_depth[~both] = 0.0
     return pair_viol, pair_depth
 
 
-def raw_from_samples(cs: CompiledScenario, S: np.ndarray) -> RawTerms:
+def raw_from_samples(cs: CompiledScenario, S: np.ndarray, active: np.ndarray | None = None) -> RawTerms:
     """The raw per-UAV quantities of arc-length samples S (pop, n_uav, n_samples, 3): the stages
     :func:`sample_terms`, :func:`segment_terms`, :func:`turn_terms`, :func:`clock_positions` and
-    :func:`separation_terms` (the numba kernel has one twin of each, tests/test_cost_backends.py)."""
+    :func:`separation_terms` (the numba kernel has one twin of each, tests/test_cost_backends.py).
+    ``active`` (pop, n_uav) bool or None (all): an inactive UAV's quantities are 0 and it is in no
+    pair (:meth:`PathCost.__call__`)."""
     P, U, n, _ = S.shape
     viol = np.zeros((P, U, len(PATH_CATEGORIES)), dtype=bool)
     depth = np.zeros((P, U, len(PATH_CATEGORIES)))
@@ -578,7 +632,12 @@ def raw_from_samples(cs: CompiledScenario, S: np.ndarray) -> RawTerms:
     viol[..., CLIMB], depth[..., CLIMB], max_climb = climb
     curve, (viol[..., TURN], depth[..., TURN], max_turn) = turn_terms(cs, S)
     if U > 1:
-        pair_viol, pair_depth = separation_terms(cs, clock_positions(cs, S))
+        pair_viol, pair_depth = separation_terms(cs, clock_positions(cs, S, active), active)
     else:
         pair_viol, pair_depth = np.zeros((P, U, U), dtype=bool), np.zeros((P, U, U))
-    return RawTerms(length, height, curve, viol, depth, pair_viol, pair_depth, max_climb, max_turn)
+    raw = RawTerms(length, height, curve, viol, depth, pair_viol, pair_depth, max_climb, max_turn)
+    if active is not None:  # an inactive UAV scores nothing (its pairs are cleared above)
+        off = ~active
+        for a in (raw.length, raw.height, raw.curve, raw.viol, raw.depth, raw.max_climb, raw.max_turn):
+            a[off] = 0
+    return raw

@@ -124,6 +124,8 @@ DEFAULTS: dict[str, Any] = {
 }
 
 _TIMINGS = ("constant-speed", "synchronous")
+#: The settings a UAV may give for itself; absent, it flies with the fleet-wide value.
+_UAV_SETTINGS = ("speed", "theta_max_deg", "climb_max_deg")
 _COMBINES = ("max", "sum")
 _MODES = ("finite", "strict")
 
@@ -344,6 +346,24 @@ class Scenario:
     def climb_max(self) -> float:
         """Climb/dive (flight-path angle) limit in radians."""
         return math.radians(self.climb_max_deg)
+
+    def uav_setting(self, key: str) -> np.ndarray:
+        """(n_uav,) float64: each UAV's value of the per-UAV setting ``key`` ("speed",
+        "theta_max_deg" or "climb_max_deg"): the fleet-wide ``fleet.speed`` / ``path.*`` value."""
+        if key not in _UAV_SETTINGS:
+            raise ScenarioError(f"uav_setting: got {key!r}; allowed: {' | '.join(map(repr, _UAV_SETTINGS))}")
+        return np.full(self.n_uav, float(getattr(self, key)))
+
+    def subfleet(self, uavs: Any) -> Scenario:
+        """The scenario of the UAVs ``uavs`` alone (indices into the fleet, in the order given):
+        their starts and goals; everything else unchanged. ``PathCost(sc)(W, active=mask)`` scores
+        the active UAVs exactly as ``PathCost(sc.subfleet(np.flatnonzero(mask)))`` scores them."""
+        idx = np.asarray(uavs)
+        if idx.dtype.kind not in "iu" or idx.ndim != 1 or not idx.size or idx.min() < 0 or idx.max() >= self.n_uav:
+            raise ScenarioError(
+                f"uavs: got {_short(uavs)}; allowed: a non-empty list of UAV indices in [0, {self.n_uav})"
+            )
+        return self.replace(starts=self.starts[idx], goals=self.goals[idx])
 
     def replace(self, **changes: Any) -> Scenario:
         """A new validated Scenario with ``changes`` applied (unknown names raise ScenarioError)."""

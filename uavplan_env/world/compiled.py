@@ -57,10 +57,13 @@ class CompiledScenario(NamedTuple):
     grid_z: np.ndarray  # (ny, nx) heights (a 2x2 dummy without a grid)
     grid_extent: np.ndarray  # (4,) x0, x1, y0, y1
     min_clearance: float
-    theta_max: float  # turn limit between consecutive sample intervals, rad
-    cos_theta_max: float  # cos(theta_max + LIMIT_TOL): a turn is flagged when its cosine is below it
-    climb_max: float  # flight-path angle limit of a sample interval, rad
-    tan_climb_max: float  # tan(climb_max + LIMIT_TOL); inf when climb_max = 90 degrees (no limit)
+    # the flight limits and speeds, one entry per UAV (Scenario.uav_setting: its [[uav]] value, else
+    # the fleet-wide path.* / fleet.* value)
+    theta_max: np.ndarray  # (n_uav,) turn limit between consecutive sample intervals, rad
+    cos_theta_max: np.ndarray  # (n_uav,) cos(theta_max + LIMIT_TOL): a turn is flagged when its cosine is below it
+    climb_max: np.ndarray  # (n_uav,) flight-path angle limit of a sample interval, rad
+    tan_climb_max: np.ndarray  # (n_uav,) tan(climb_max + LIMIT_TOL); inf when climb_max = 90 degrees (no limit)
+    speed_ratio: np.ndarray  # (n_uav,) speed / the fleet's fastest speed, in (0, 1] (exactly 1 when all are equal)
     leg_eps: float  # intervals shorter than this carry no direction
     safe_separation: float
     synchronous: bool  # J_m timing: all UAVs arrive together (else constant speed)
@@ -85,7 +88,14 @@ def compile_scenario(sc: Scenario) -> CompiledScenario:
     n_dense = DENSE_PER_INTERVAL * (sc.n_samples - 1) + 1
     first, weights, spans = spline.banded_basis(n_control, n_dense)
     grid = sc.height_grid
-    tan_c = math.inf if sc.climb_max_deg >= 90.0 else math.tan(min(sc.climb_max + LIMIT_TOL, math.pi / 2))
+    theta = [math.radians(d) for d in sc.uav_setting("theta_max_deg")]
+    climb_deg = sc.uav_setting("climb_max_deg")
+    climb = [math.radians(d) for d in climb_deg]
+    tan_c = [
+        math.inf if d >= 90.0 else math.tan(min(c + LIMIT_TOL, math.pi / 2))
+        for d, c in zip(climb_deg, climb, strict=True)
+    ]
+    speed = sc.uav_setting("speed")
     return CompiledScenario(
         starts=_ro(sc.starts),
         goals=_ro(sc.goals),
@@ -99,10 +109,11 @@ def compile_scenario(sc: Scenario) -> CompiledScenario:
         grid_z=_ro(grid.z if grid is not None else np.zeros((2, 2))),
         grid_extent=_ro(grid.extent if grid is not None else (0.0, 1.0, 0.0, 1.0)),
         min_clearance=float(sc.min_clearance),
-        theta_max=float(sc.theta_max),
-        cos_theta_max=float(math.cos(min(sc.theta_max + LIMIT_TOL, math.pi))),
-        climb_max=float(sc.climb_max),
-        tan_climb_max=float(tan_c),
+        theta_max=_ro(theta),
+        cos_theta_max=_ro([math.cos(min(t + LIMIT_TOL, math.pi)) for t in theta]),
+        climb_max=_ro(climb),
+        tan_climb_max=_ro(tan_c),
+        speed_ratio=_ro(speed / speed.max()),
         leg_eps=1e-9 * float(span.max()),
         safe_separation=float(sc.safe_separation),
         synchronous=sc.timing == "synchronous",

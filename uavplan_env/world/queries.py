@@ -38,7 +38,9 @@ flagged through the rounding of ``tan(45 deg)``.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -134,23 +136,33 @@ def nofly_d2(cs: CompiledScenario, p0: np.ndarray, d: np.ndarray) -> np.ndarray:
     return np.where(ok, qx * qx + qy * qy, np.inf)
 
 
-def climb_excess(cs: CompiledScenario, d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Flight-path angle check of intervals d (..., 3): (bad, depth = (angle - climb_max)+ in rad,
-    slope |dz| / horizontal (inf for a vertical interval, 0 for a degenerate one)). Intervals no
-    longer than ``cs.leg_eps`` carry no direction and pass."""
+def uav_limit(values: np.ndarray, uav: int | None) -> np.ndarray:
+    """One per-UAV limit of the CompiledScenario (``values`` (n_uav,)) for a rule: UAV ``uav``'s
+    value (a 0-d array), or with ``uav=None`` every UAV's, shaped (n_uav, 1) to broadcast over
+    per-interval arrays (..., n_uav, n_intervals) (the cost's layout)."""
+    return values[:, None] if uav is None else values[uav]
+
+
+def climb_excess(cs: CompiledScenario, d: np.ndarray, uav: int | None = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Flight-path angle check of intervals d (..., 3) against the climb limit of UAV ``uav``
+    (``None``: d is (..., n_uav, n_intervals, 3), each UAV against its own, :func:`uav_limit`):
+    (bad, depth = (angle - climb_max)+ in rad, slope |dz| / horizontal (inf for a vertical
+    interval, 0 for a degenerate one)). Intervals no longer than ``cs.leg_eps`` carry no direction
+    and pass."""
     valid = np.linalg.norm(d, axis=-1) > cs.leg_eps
     h = np.hypot(d[..., 0], d[..., 1])
     adz = np.abs(d[..., 2])
-    bad = valid & (adz > cs.tan_climb_max * h)
-    depth = np.where(bad, np.maximum(np.arctan2(adz, h) - cs.climb_max, 0.0), 0.0)
+    bad = valid & (adz > uav_limit(cs.tan_climb_max, uav) * h)
+    depth = np.where(bad, np.maximum(np.arctan2(adz, h) - uav_limit(cs.climb_max, uav), 0.0), 0.0)
     slope = np.where(h > 0, adz / np.where(h > 0, h, 1.0), np.where(adz > 0, np.inf, 0.0))
     return bad, depth, np.where(valid, slope, 0.0)
 
 
-def turn_cos(cs: CompiledScenario, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def turn_cos(cs: CompiledScenario, S: np.ndarray, uav: int | None = 0) -> tuple[np.ndarray, np.ndarray]:
     """Turning cosines of the polylines S (..., n, 3) between consecutive non-degenerate
     intervals (each interval against the last non-degenerate one before it): (cos (..., n - 1)
-    with 1 where no turn is defined, bad = ``cos < cs.cos_theta_max``)."""
+    with 1 where no turn is defined, bad = ``cos < cos_theta_max`` of UAV ``uav``; ``None``: S is
+    (..., n_uav, n, 3), each UAV against its own limit, :func:`uav_limit`)."""
     a = np.diff(S, axis=-2)
     n = np.linalg.norm(a, axis=-1)
     valid = n > cs.leg_eps
@@ -163,7 +175,7 @@ def turn_cos(cs: CompiledScenario, S: np.ndarray) -> tuple[np.ndarray, np.ndarra
     npv = np.take_along_axis(n, pidx, axis=-1)
     dot = np.einsum("...k,...k->...", ap, a)
     cos = np.where(use, np.clip(dot / np.where(use, npv * n, 1.0), -1.0, 1.0), 1.0)
-    return cos, cos < cs.cos_theta_max
+    return cos, cos < uav_limit(cs.cos_theta_max, uav)
 
 
 def _reasons(flags: np.ndarray) -> np.ndarray:
@@ -194,13 +206,17 @@ class World:
     a built-in name / TOML path; ``margin``: obstacle inflation in world units (>= 0);
     ``backend``: "auto" (numba when installed), "numba" (the cost kernel's own segment tests,
     :func:`uavplan_env._kernels.world_segments`) or "numpy" (the rule functions above); the two
-    give identical verdicts (tests/test_world.py)."""
+    give identical verdicts (tests/test_world.py). ``uav``: the UAV whose flight limits the
+    segment queries check (its climb limit, ``Scenario.uav_setting("climb_max_deg")``), an index in
+    [0, n_uav); default 0, which is the fleet-wide ``path.climb_max_deg`` unless UAV 0's [[uav]]
+    table gives its own. A planner of a heterogeneous fleet asks ``world.for_uav(u)`` for UAV u."""
 
-    def __init__(self, scenario: Scenario | str, margin: float = 0.0, backend: str = "auto"):
+    def __init__(self, scenario: Scenario | str, margin: float = 0.0, backend: str = "auto", uav: int = 0):
         if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not np.isfinite(margin) or margin < 0:
             raise ValueError(f"margin: got {margin!r}; allowed: a finite number >= 0 (world units)")
         self.backend = select_backend("World", backend)
         self.scenario = load_scenario(scenario)
+        self.uav = self._uav(uav)
         self.margin = float(margin)
         cs = compile_scenario(self.scenario)
         if margin:
@@ -210,6 +226,25 @@ class World:
             nofly[:, 2:4] += margin
             cs = cs._replace(radars=radars, nofly=nofly, min_clearance=cs.min_clearance + margin)
         self.compiled = cs
+
+    def _uav(self, uav: Any) -> int:
+        n = self.scenario.n_uav
+        if isinstance(uav, bool) or not isinstance(uav, (int, np.integer)) or not 0 <= uav < n:
+            raise ValueError(f"uav: got {uav!r}; allowed: a UAV index, an integer in [0, {n})")
+        return int(uav)
+
+    def for_uav(self, uav: int) -> World:
+        """This World checking the flight limits of UAV ``uav`` instead (the compiled scenario is
+        shared, nothing is recompiled)."""
+        other = copy.copy(self)
+        other.uav = self._uav(uav)
+        return other
+
+    @property
+    def tan_climb_max(self) -> float:
+        """The climb check's limit of this World's UAV: a segment is flagged "climb" when
+        ``|dz| > tan_climb_max * horizontal`` (tolerance included, ``CompiledScenario``)."""
+        return float(self.compiled.tan_climb_max[self.uav])
 
     @staticmethod
     def _points(P: ArrayLike, name: str) -> np.ndarray:
@@ -236,6 +271,7 @@ class World:
             np.ascontiguousarray(B),
             0.0 if resolution is None else float(resolution),
             limits,
+            self.uav,
             flags,
         )
         return flags
@@ -299,7 +335,7 @@ class World:
                 terr |= ((terrain_gap(cs, pts) > 0) & inner).any(axis=1)
         flags[:, TERRAIN] = terr
         if limits:
-            flags[:, CLIMB] = climb_excess(cs, d)[0]
+            flags[:, CLIMB] = climb_excess(cs, d, self.uav)[0]
         return Verdict(np.asarray(~flags.any(axis=1)), _reasons(flags), flags)
 
     def clearance(self, P: ArrayLike) -> np.ndarray:
