@@ -14,7 +14,7 @@ import uavplan_env as ue
 from uavplan_env.cost import CostResult
 
 BACKENDS = ["numpy", "numba"]
-FLEETS = ["paper-three", "crossing-fleet"]
+FLEETS = ["paper-three", "crossing-fleet", "hetero-three"]
 
 
 def _waypoints(sc: ue.Scenario, pop: int, seed: int) -> np.ndarray:

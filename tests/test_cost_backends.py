@@ -22,7 +22,7 @@ import uavplan_env as ue
 from uavplan_env import _backend, cost
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENARIOS = ["paper-single", "paper-three", "dense-threats", "crossing-fleet"]
+SCENARIOS = ["paper-single", "paper-three", "dense-threats", "crossing-fleet", "hetero-three"]
 
 
 # ---------------------------------------------------------------------- one backend rule

@@ -36,7 +36,7 @@ import uavplan_env as ue
 
 CASE_SECONDS = 5.0
 PEAK_BYTES = 1 << 30  # peak resident size of the test process (ru_maxrss is in KiB on Linux)
-BUILTINS = ("paper-single", "paper-three", "dense-threats", "crossing-fleet")
+BUILTINS = ("paper-single", "paper-three", "dense-threats", "crossing-fleet", "hetero-three")
 SETTINGS = dict(deadline=None, database=None, suppress_health_check=list(HealthCheck))
 OUTCOMES: Counter[str] = Counter()  # what the scenario fuzz saw (printed by the slow test)
 

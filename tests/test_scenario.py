@@ -13,7 +13,7 @@ import uavplan_env as ue
 from uavplan_env.scenario.spec import scenario_from_dict
 from uavplan_env.world.procedural import DIFFICULTIES
 
-BUILTINS = ["crossing-fleet", "dense-threats", "paper-single", "paper-three"]
+BUILTINS = ["crossing-fleet", "dense-threats", "hetero-three", "paper-single", "paper-three"]
 
 
 def _doc(name: str = "paper-single") -> dict:

@@ -14,7 +14,7 @@ from uavplan_env.terms import CATEGORIES, CLIMB, NOFLY, OUT_OF_MAP, RADAR, TERRA
 from uavplan_env.world import World
 
 FLAT = ue.HeightGrid(np.zeros((2, 2)), (0.0, 100.0, 0.0, 100.0))
-BUILT_INS = ["paper-single", "paper-three", "crossing-fleet", "dense-threats"]
+BUILT_INS = ["paper-single", "paper-three", "crossing-fleet", "dense-threats", "hetero-three"]
 
 
 def threat_world(**kw) -> World:
@@ -156,12 +156,20 @@ def test_cost_verdicts_agree_with_world(name, backend):
     sc = ue.load_scenario(name)
     n_fleets = -(-2000 // sc.n_uav)
     res = ue.PathCost(sc)(_random_paths(name, n_fleets, 7), return_samples=True)
-    S = res.samples.reshape(-1, sc.n_samples, 3)  # every UAV's path
     w = World(sc, backend=backend)
+    # every UAV's paths, each against a World of that UAV (its own climb limit)
+    S = res.samples.transpose(1, 0, 2, 3).reshape(-1, sc.n_samples, 3)  # UAV-major
     pts = w.points_free(S.reshape(-1, 3)).flags.reshape(S.shape[0], sc.n_samples, -1).any(axis=1)
-    seg = w.segments_free(S[:, :-1].reshape(-1, 3), S[:, 1:].reshape(-1, 3), resolution=None)
-    seg = seg.flags.reshape(S.shape[0], sc.n_samples - 1, -1).any(axis=1)
-    cost_reason = res.per_uav_reason.reshape(-1)
+    seg = np.concatenate(
+        [
+            w.for_uav(u)
+            .segments_free(Su[:, :-1].reshape(-1, 3), Su[:, 1:].reshape(-1, 3), resolution=None)
+            .flags.reshape(Su.shape[0], sc.n_samples - 1, -1)
+            .any(axis=1)
+            for u, Su in enumerate(res.samples.transpose(1, 0, 2, 3))
+        ]
+    )
+    cost_reason = res.per_uav_reason.T.reshape(-1)
     for c, flags in ((TERRAIN, pts), (OUT_OF_MAP, pts), (RADAR, seg), (NOFLY, seg), (CLIMB, seg)):
         in_cost = np.array([CATEGORIES[c] in r.split("+") for r in cost_reason])
         np.testing.assert_array_equal(flags[:, c], in_cost, err_msg=f"{name}: {CATEGORIES[c]}")

@@ -23,7 +23,9 @@ __all__ = [
     "N_WAYPOINTS",
     "SCHEMA",
     "TERRAIN_KEYS",
+    "SETTING_RANGES",
     "TOP_LEVEL",
+    "UAV_SETTINGS",
     "ScenarioError",
     "as_choice",
     "as_float",
@@ -66,7 +68,8 @@ LIMITS: dict[str, int] = {
 #: The TOML schema of a scenario, written once: table -> {TOML key: Scenario field}, in file order.
 #: ``terrain.a`` .. ``terrain.g`` are the entries of ``terrain_constants``; ``terrain.grid`` and
 #: ``terrain.grid_extent`` together make ``height_grid``; ``uav`` is an array of tables, each holding
-#: one row of every field it names. ``name`` and ``description`` are top-level keys.
+#: one row of every field it names: ``start`` and ``goal`` (required) and the UAV's own settings
+#: (optional, :data:`UAV_SETTINGS`). ``name`` and ``description`` are top-level keys.
 TERRAIN_KEYS = ("a", "b", "c", "d", "e", "f", "g")
 TOP_LEVEL = ("name", "description")
 SCHEMA: dict[str, dict[str, str]] = {
@@ -79,7 +82,13 @@ SCHEMA: dict[str, dict[str, str]] = {
         "grid_extent": "height_grid",
     },
     "threats": {"radars": "radars", "nofly": "nofly"},
-    "uav": {"start": "starts", "goal": "goals"},
+    "uav": {
+        "start": "starts",
+        "goal": "goals",
+        "speed": "uav_speed",
+        "theta_max_deg": "uav_theta_max_deg",
+        "climb_max_deg": "uav_climb_max_deg",
+    },
     "path": {
         "n_waypoints": "n_waypoints",
         "n_samples": "n_samples",
@@ -91,6 +100,21 @@ SCHEMA: dict[str, dict[str, str]] = {
     "fleet": {"speed": "speed", "safe_separation": "safe_separation", "timing": "timing"},
     "penalty": {"mode": "penalty_mode", "constant": "penalty", "slope": "penalty_slope"},
 }
+
+
+#: The settings a [[uav]] table may give for its UAV: its TOML key -> the fleet-wide Scenario field
+#: it overrides (a UAV that does not give one flies with the fleet-wide value, which has the same
+#: TOML key in [fleet] or [path]: ``fleet.speed``, ``path.theta_max_deg``, ``path.climb_max_deg``).
+UAV_SETTINGS: dict[str, str] = {k: k for k in SCHEMA["uav"] if k not in ("start", "goal")}
+#: The valid range of each fleet-wide setting a UAV may override, (low, high), low excluded: written
+#: once for the [fleet]/[path] value and every [[uav]] value.
+SETTING_RANGES: dict[str, tuple[float, float]] = {
+    "speed": (0.0, MAX_ABS),  # world units per time unit
+    "theta_max_deg": (0.0, 180.0),  # degrees
+    "climb_max_deg": (0.0, 90.0),  # degrees; 90: no climb limit
+}
+#: Scenario field -> its [[uav]] TOML key ("starts" -> "start", "uav_speed" -> "speed").
+_UAV_KEY = {name: key for key, name in SCHEMA["uav"].items()}
 
 
 def _toml_keys() -> dict[str, str]:
@@ -109,9 +133,9 @@ _TOML_KEY = _toml_keys()
 
 def field_error(name: str, problem: str, allowed: str) -> ScenarioError:
     base = name.split("[")[0]
-    if base in ("starts", "goals") and "[" in name:
+    if base in _UAV_KEY and "[" in name:  # row u of a per-UAV field: TOML uav[u].<key>
         idx = name[len(base) :].split("]")[0] + "]"
-        key = f"uav{idx}.{'start' if base == 'starts' else 'goal'}"
+        key = f"uav{idx}.{_UAV_KEY[base]}"
         return ScenarioError(f"{name} (TOML {key}): {problem}; allowed: {allowed}")
     key = _TOML_KEY.get(base, name)
     suffix = name[len(name.split("[")[0]) :]

@@ -57,8 +57,10 @@ from uavplan_env.scenario.fields import (
     MAX_PENALTY,
     N_WAYPOINTS,
     SCHEMA,
+    SETTING_RANGES,
     TERRAIN_KEYS,
     TOP_LEVEL,
+    UAV_SETTINGS,
     ScenarioError,
     check_regular_file,
 )
@@ -124,8 +126,6 @@ DEFAULTS: dict[str, Any] = {
 }
 
 _TIMINGS = ("constant-speed", "synchronous")
-#: The settings a UAV may give for itself; absent, it flies with the fleet-wide value.
-_UAV_SETTINGS = ("speed", "theta_max_deg", "climb_max_deg")
 _COMBINES = ("max", "sum")
 _MODES = ("finite", "strict")
 
@@ -172,6 +172,11 @@ class Scenario:
     penalty_mode: str = DEFAULTS["penalty_mode"]
     penalty: float = DEFAULTS["penalty"]
     penalty_slope: float = DEFAULTS["penalty_slope"]
+    # each UAV's own settings ([[uav]] speed / theta_max_deg / climb_max_deg): None, or one entry
+    # per UAV, None where the UAV flies with the fleet-wide value (read them via uav_setting)
+    uav_speed: tuple[float | None, ...] | None = None
+    uav_theta_max_deg: tuple[float | None, ...] | None = None
+    uav_climb_max_deg: tuple[float | None, ...] | None = None
 
     # ------------------------------------------------------------------ validation
     def __post_init__(self) -> None:
@@ -218,12 +223,11 @@ class Scenario:
             # the turn-limit penalty lives in the curve term, scaled by 1/w3 (see cost.py)
             raise _err("weights[2]", f"w3 must be > 0 (it carries the turn-limit penalty), got {w[2]}", "(0, 1]")
         s(self, "weights", w)
-        s(self, "theta_max_deg", _as_float("theta_max_deg", self.theta_max_deg, 0.0, 180.0, lo_open=True))
-        s(self, "climb_max_deg", _as_float("climb_max_deg", self.climb_max_deg, 0.0, 90.0, lo_open=True))
+        for nm, (lo, hi) in SETTING_RANGES.items():  # the fleet-wide values; the per-UAV ones below
+            s(self, nm, _as_float(nm, getattr(self, nm), lo, hi, lo_open=True))
         s(self, "min_clearance", _as_float("min_clearance", self.min_clearance, 0.0, MAX_ABS))
         s(self, "n_waypoints", _as_int("n_waypoints", self.n_waypoints, *N_WAYPOINTS))
         s(self, "n_samples", _as_int("n_samples", self.n_samples, 4, 10_000))
-        s(self, "speed", _as_float("speed", self.speed, 0.0, MAX_ABS, lo_open=True))
         s(self, "safe_separation", _as_float("safe_separation", self.safe_separation, 0.0, MAX_ABS))
         s(self, "timing", _as_choice("timing", self.timing, _TIMINGS))
         s(self, "penalty_mode", _as_choice("penalty_mode", self.penalty_mode, _MODES))
@@ -231,6 +235,26 @@ class Scenario:
         s(self, "penalty", _as_float("penalty", self.penalty, 0.0, MAX_PENALTY, lo_open=True))
         s(self, "penalty_slope", _as_float("penalty_slope", self.penalty_slope, 0.0, MAX_PENALTY))
         self._validate_fleet()
+        self._validate_uav_settings()
+
+    def _validate_uav_settings(self) -> None:
+        """Each per-UAV setting: None (every UAV flies with the fleet-wide value), or one entry per
+        UAV, None (the fleet-wide value) or a number in the fleet-wide value's range. Stored as a
+        tuple; all None is stored as None."""
+        for key in UAV_SETTINGS:
+            nm = SCHEMA["uav"][key]
+            value = getattr(self, nm)
+            if value is None:
+                continue
+            allowed = f"one entry per UAV ({self.n_uav}), each None (the fleet-wide {key}) or a number"
+            if not _is_sequence(value) or len(value) != self.n_uav:
+                got = str(len(value)) if _is_sequence(value) else _short(value)
+                raise _err(nm, f"expected {self.n_uav} entries, got {got}", allowed)
+            lo, hi = SETTING_RANGES[key]
+            rows = tuple(
+                None if v is None else _as_float(f"{nm}[{u}]", v, lo, hi, lo_open=True) for u, v in enumerate(value)
+            )
+            object.__setattr__(self, nm, None if all(v is None for v in rows) else rows)
 
     def _validate_world(self) -> None:
         for i, (_, _, _, xs, ys) in enumerate(self.peaks):
@@ -349,21 +373,26 @@ class Scenario:
 
     def uav_setting(self, key: str) -> np.ndarray:
         """(n_uav,) float64: each UAV's value of the per-UAV setting ``key`` ("speed",
-        "theta_max_deg" or "climb_max_deg"): the fleet-wide ``fleet.speed`` / ``path.*`` value."""
-        if key not in _UAV_SETTINGS:
-            raise ScenarioError(f"uav_setting: got {key!r}; allowed: {' | '.join(map(repr, _UAV_SETTINGS))}")
-        return np.full(self.n_uav, float(getattr(self, key)))
+        "theta_max_deg" or "climb_max_deg"): the value its [[uav]] table gives, else the fleet-wide
+        ``fleet.speed`` / ``path.theta_max_deg`` / ``path.climb_max_deg``."""
+        if key not in UAV_SETTINGS:
+            raise ScenarioError(f"uav_setting: got {key!r}; allowed: {' | '.join(map(repr, UAV_SETTINGS))}")
+        own = getattr(self, SCHEMA["uav"][key])
+        fleet = float(getattr(self, UAV_SETTINGS[key]))
+        return np.array([fleet] * self.n_uav if own is None else [fleet if v is None else v for v in own])
 
     def subfleet(self, uavs: Any) -> Scenario:
         """The scenario of the UAVs ``uavs`` alone (indices into the fleet, in the order given):
-        their starts and goals; everything else unchanged. ``PathCost(sc)(W, active=mask)`` scores
+        their starts, goals and own settings; everything else unchanged. ``PathCost(sc)(W, active=mask)`` scores
         the active UAVs exactly as ``PathCost(sc.subfleet(np.flatnonzero(mask)))`` scores them."""
         idx = np.asarray(uavs)
         if idx.dtype.kind not in "iu" or idx.ndim != 1 or not idx.size or idx.min() < 0 or idx.max() >= self.n_uav:
             raise ScenarioError(
                 f"uavs: got {_short(uavs)}; allowed: a non-empty list of UAV indices in [0, {self.n_uav})"
             )
-        return self.replace(starts=self.starts[idx], goals=self.goals[idx])
+        own = {SCHEMA["uav"][k]: getattr(self, SCHEMA["uav"][k]) for k in UAV_SETTINGS}
+        own = {nm: None if v is None else tuple(v[i] for i in idx) for nm, v in own.items()}
+        return self.replace(starts=self.starts[idx], goals=self.goals[idx], **own)
 
     def replace(self, **changes: Any) -> Scenario:
         """A new validated Scenario with ``changes`` applied (unknown names raise ScenarioError)."""
@@ -397,9 +426,14 @@ class Scenario:
         ``grid_path`` is written for a height grid."""
         d: dict[str, Any] = {name: getattr(self, name) for name in TOP_LEVEL}
         for table, entries in SCHEMA.items():
-            if table == "uav":  # an array of tables: row u of every field it names
+            if table == "uav":  # an array of tables: row u of every field it names (own settings if given)
                 d[table] = [
-                    {key: getattr(self, name)[u].tolist() for key, name in entries.items()} for u in range(self.n_uav)
+                    {
+                        key: (value[u].tolist() if isinstance(value, np.ndarray) else value[u])
+                        for key, name in entries.items()
+                        if (value := getattr(self, name)) is not None and value[u] is not None
+                    }
+                    for u in range(self.n_uav)
                 ]
                 continue
             sub: dict[str, Any] = {}
@@ -424,7 +458,7 @@ class Scenario:
 
 # ---------------------------------------------------------------------- TOML
 _TABLES = {table: keys for table, keys in SCHEMA.items() if table != "uav"}  # the plain tables
-_UAV_REQUIRED = ("start", "goal")  # other [[uav]] keys (a per-UAV setting) are optional, all or none
+_UAV_REQUIRED = ("start", "goal")  # the other [[uav]] keys (UAV_SETTINGS) are optional, table by table
 _TOP = {*TOP_LEVEL, *SCHEMA}
 
 
@@ -509,17 +543,11 @@ def scenario_from_dict(doc: dict[str, Any], base_dir: Path | None = None) -> Sce
         if bad:
             raise ScenarioError(f"uav[{i}]: unknown key(s) {_short(bad, 200)}; allowed: {allowed}")
         for k, name in per_uav.items():
-            if k in u:
-                rows[name].append(u[k])
-            elif k in _UAV_REQUIRED:
+            if k in _UAV_REQUIRED and k not in u:
                 raise ScenarioError(f"uav[{i}].{k}: missing; allowed: [x, y, z] inside the map")
-    for k, name in per_uav.items():  # an optional per-UAV key: in every table, or in none (the default)
-        if 0 < len(rows[name]) < len(uavs):
-            raise ScenarioError(
-                f"uav.{k}: given in {len(rows[name])} of {len(uavs)} [[uav]] tables; allowed: "
-                "in every [[uav]] table or in none"
-            )
-        if not rows[name]:
+            rows[name].append(u.get(k))  # an own setting not given: None, the fleet-wide value
+    for name in [n for k, n in per_uav.items() if k in UAV_SETTINGS]:
+        if all(v is None for v in rows[name]):  # no UAV gives its own: the default
             del rows[name]
     kw.update(rows)
     return Scenario(**kw)
