@@ -1,4 +1,4 @@
-"""The fleet options MARL papers vary (teammate_radius, agent_id, team_reward, max_cycles): PettingZoo's
+"""The fleet options MARL papers vary (teammate_radius, agent_id, team_reward, fleet_size, max_cycles): PettingZoo's
 own checkers pass with each, and each does what its docstring says."""
 
 from __future__ import annotations
@@ -21,6 +21,10 @@ OPTIONS = [
     {"agent_id": True},
     {"team_reward": True},
     {"teammate_radius": 25.0, "agent_id": True, "team_reward": True},
+    # fleet_size: max_cycles_test asserts on the MEDIAN step count over possible_agents, so more than
+    # half of them must fly (2 or 3 of 3); the other checkers also run with single-UAV fleets below
+    {"fleet_size": (2, 3)},
+    {"fleet_size": (2, 3), "teammate_radius": 25.0, "agent_id": True, "team_reward": True},
 ]
 
 
@@ -31,6 +35,13 @@ def module(**options):
     return types.SimpleNamespace(parallel_env=par, env=aec)
 
 
+# with fleet_size, UAVs that do not fly an episode never act, so they never terminate: parallel_api_test
+# then warns "No agents present but not all possible_agents are terminated or truncated" (it assumes
+# every possible agent takes part in every episode); that warning, and only it, is expected here
+ABSENT_AGENTS = "ignore:No agents present but not all possible_agents are terminated or truncated"
+
+
+@pytest.mark.filterwarnings(ABSENT_AGENTS)
 @pytest.mark.parametrize("options", OPTIONS, ids=lambda o: ",".join(o) or "defaults")
 def test_pettingzoo_checkers_pass(options):
     mod = module(**options)
@@ -39,6 +50,17 @@ def test_pettingzoo_checkers_pass(options):
     seed_test(mod.env, num_cycles=20)
     parallel_seed_test(mod.parallel_env, num_cycles=20)
     max_cycles_test(mod)
+    render_test(mod.env)
+
+
+@pytest.mark.filterwarnings(ABSENT_AGENTS)
+@pytest.mark.parametrize("options", [{}, {"teammate_radius": 25.0, "agent_id": True, "team_reward": True}])
+def test_pettingzoo_checkers_pass_with_fleets_of_one_to_all(options):
+    mod = module(fleet_size=(1, 3), **options)
+    parallel_api_test(mod.parallel_env(), num_cycles=20)
+    api_test(mod.env(), num_cycles=20)
+    seed_test(mod.env, num_cycles=20)
+    parallel_seed_test(mod.parallel_env, num_cycles=20)
     render_test(mod.env)
 
 

@@ -23,6 +23,12 @@ key                            shape                       meaning
                                                            ``max_cycles``)
 =============================  ==========================  ====================================
 
+With ``fleet_size`` (fleet size drawn per reset, :mod:`uavplan_env.envs.fleet_size`) the shapes stay
+at the maximum M and the group also holds ``(group, "mask")`` ``(N, M)`` bool, True for the agents
+that fly the copy's current episode (TorchRL's ``PettingZooWrapper(use_mask=True)`` key); a padded
+agent reads a zero observation, gets reward 0 and its action is ignored (BenchMARL, which does not
+read masks, sees padded agents as absorbing states).
+
 ``group`` is ``"uav"`` unless given; ``env.group_map`` is ``{group: ["uav_0", ...]}``. The
 rewards are the fleet env's, so each copy's rewards summed over agents and steps are
 ``-(fleet cost)`` (to float32 rounding; the float64 values are the numpy env's).
@@ -79,21 +85,21 @@ class FleetTorchEnv(EnvBase):
         low, high = torch.as_tensor(box.low), torch.as_tensor(box.high)
         d, a = low.numel(), int(np.prod(fleet.action_shape))
         self.episode_length = fleet.episode_length
+        self._masked = fleet.config.fleet_size is not None
+        agent_obs: dict[str, Any] = {
+            "observation": Bounded(
+                low.expand(n, m, d).clone(),
+                high.expand(n, m, d).clone(),
+                (n, m, d),
+                dtype=torch.float32,
+                device=self.device,
+            )
+        }
+        if self._masked:
+            agent_obs["mask"] = Categorical(2, (n, m), dtype=torch.bool, device=self.device)
         self.observation_spec = Composite(
             {
-                group: Composite(
-                    {
-                        "observation": Bounded(
-                            low.expand(n, m, d).clone(),
-                            high.expand(n, m, d).clone(),
-                            (n, m, d),
-                            dtype=torch.float32,
-                            device=self.device,
-                        )
-                    },
-                    shape=(n, m),
-                    device=self.device,
-                ),
+                group: Composite(agent_obs, shape=(n, m), device=self.device),
                 "state": Bounded(
                     low.repeat(m).expand(n, m * d).clone(),
                     high.repeat(m).expand(n, m * d).clone(),
@@ -146,6 +152,8 @@ class FleetTorchEnv(EnvBase):
         n = self.fleet.num_envs
         o = torch.from_numpy(np.ascontiguousarray(obs, dtype=np.float32))
         group: dict[str, torch.Tensor] = {"observation": o}
+        if self._masked:
+            group["mask"] = torch.from_numpy(self.fleet.mask)
         if "reward" in extra:
             group["reward"] = extra.pop("reward")
         return TensorDict(

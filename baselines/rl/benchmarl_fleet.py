@@ -49,6 +49,7 @@ from benchmarl.environments.pettingzoo.common import PettingZooClass
 from benchmarl.experiment.callback import Callback
 
 from baselines.rl.rollout import Flight, fly, replay
+from uavplan_env.errors import EnvConfigError
 from uavplan_env.registration import FLEET, make
 
 __all__ = [
@@ -84,6 +85,13 @@ class UAVFleetClass(PettingZooClass):
         from torchrl.envs import PettingZooWrapper
 
         kwargs = copy.deepcopy(self.env_kwargs())
+        if kwargs.get("fleet_size") is not None:
+            # TorchRL's PettingZooWrapper wants every possible agent in reset's observations (agents
+            # may only leave later), but a drawn fleet leaves the absent UAVs out from the start
+            raise EnvConfigError(
+                "UAVFleetTask (TorchRL's PettingZooWrapper): fleet_size is not supported; use the batched "
+                "task UAVFleetVectorTask (FleetTorchEnv, with the ('uav', 'mask') entry), batched=True"
+            )
         env_id = self.env_id
 
         def make_env():
@@ -163,8 +171,13 @@ class UAVFleetVectorClass(UAVFleetClass):
         return None
 
     def observation_spec(self, env):
+        # the models' inputs: each agent's "observation" only (not "state", nor the fleet_size
+        # "mask": BenchMARL does not mask agents, so padded agents are absorbing states to it --
+        # zero observation, reward 0, action ignored), as BenchMARL's own PettingZooClass does
         spec = env.full_observation_spec_unbatched.clone()
         del spec["state"]
+        for key in [k for k in spec[env.group].keys() if k != "observation"]:
+            del spec[env.group, key]
         return spec
 
     def info_spec(self, env):
@@ -282,6 +295,11 @@ def train_benchmarl(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     kw = dict(env_kwargs or {})
+    if kw.get("fleet_size") is not None:
+        raise EnvConfigError(
+            "train_benchmarl: fleet_size is not supported (the greedy policy's path is flown again and "
+            "re-scored as one whole fleet); train drawn fleets with BenchMARL's Experiment on UAVFleetVectorTask"
+        )
     scenario = make(env_id, **kw).unwrapped.scenario
     reward_scale = 1.0 / float(scenario.penalty)
     task = task_for(env_id, kw, reward_scale, batched=batched)

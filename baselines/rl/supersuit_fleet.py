@@ -36,6 +36,7 @@ import gymnasium as gym
 import numpy as np
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
+from uavplan_env.errors import EnvConfigError
 from uavplan_env.registration import FLEET
 
 __all__ = ["FleetMonitor", "FleetOneShotVector", "FleetSB3VecEnv", "vec_env_from_factories"]
@@ -182,6 +183,12 @@ class FleetSB3VecEnv(_sb3_vec_env_base()):  # type: ignore[misc]
         from uavplan_env.envs.fleet_vector import FleetVectorEnv
 
         self.fleet = FleetVectorEnv(num_fleets, autoreset_mode="SameStep", **(env_kwargs or {}))
+        if self.fleet.config.fleet_size is not None:
+            raise EnvConfigError(
+                "FleetSB3VecEnv: fleet_size is not supported (an SB3 VecEnv has no per-agent mask, so PPO "
+                "would learn from the padded agents' rows); use FleetVectorEnv or "
+                "uavplan_env.torchrl.FleetTorchEnv, which carry the mask"
+            )
         agent = self.fleet.possible_agents[0]
         self.n_uav = self.fleet.n_uav
         self.render_mode = None

@@ -33,9 +33,13 @@ field                default            meaning
 ``agent_id``         ``False``          fleet envs: append the agent's one-hot id (M entries)
 ``team_reward``      ``False``          fleet envs: every agent gets the fleet reward / M instead
                                         of its own share (both sum to the fleet's reward)
+``fleet_size``       ``None``           fleet envs: None (the scenario's whole fleet), an int n or
+                                        a pair (lo, hi), 1 <= lo <= hi <= M: each reset draws how
+                                        many and which of the M UAVs fly
+                                        (:mod:`uavplan_env.envs.fleet_size`)
 ===================  =================  ==========================================================
 
-The three fleet options (:data:`FLEET_OPTIONS`) are refused by the single-UAV envs unless at
+The four fleet options (:data:`FLEET_OPTIONS`) are refused by the single-UAV envs unless at
 their defaults (:meth:`EnvConfig.check_single`); :mod:`uavplan_env.envs.fleet_core` documents them.
 
 A bad value raises :class:`EnvConfigError` (a ``ValueError``) naming the field and what is
@@ -52,6 +56,7 @@ from typing import Any
 
 import numpy as np
 
+from uavplan_env.envs.fleet_size import check_fleet_size
 from uavplan_env.envs.observation import check_layout
 from uavplan_env.envs.rendering import check_render_mode
 from uavplan_env.errors import EnvConfigError, UnknownArgumentError
@@ -74,7 +79,7 @@ DEFAULT_SCENARIOS = {"single": "paper-single", "fleet": "paper-three"}
 DIFFICULTIES = ("easy", "medium", "hard")
 INFO_MODES = ("flat", "rich")
 #: the fields that only the fleet envs read
-FLEET_OPTIONS = ("teammate_radius", "agent_id", "team_reward")
+FLEET_OPTIONS = ("teammate_radius", "agent_id", "team_reward", "fleet_size")
 
 
 @dataclass(frozen=True)
@@ -94,6 +99,7 @@ class EnvConfig:
     teammate_radius: float | None = None
     agent_id: bool = False
     team_reward: bool = False
+    fleet_size: Any = None  # normalised to None or (lo, hi)
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__  # frozen: normalise the values once, here
@@ -115,6 +121,7 @@ class EnvConfig:
         set_(self, "teammate_radius", _radius(self.teammate_radius))
         set_(self, "agent_id", check_flag("agent_id", self.agent_id))
         set_(self, "team_reward", check_flag("team_reward", self.team_reward))
+        set_(self, "fleet_size", check_fleet_size(self.fleet_size))
 
     def check_single(self, what: str) -> None:
         """Raise :class:`EnvConfigError` if a fleet-only option is set away from its default (env ``what``)."""

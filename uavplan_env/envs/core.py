@@ -104,13 +104,17 @@ class SequentialPlanner:
         w = self.completion[placed]  # (b, K)
         return p[:, :, None, :] + w[:, None, :, None] * (self.goals[None, :, None, :] - p[:, :, None, :])
 
-    def place(self, actions: np.ndarray, idx: slice | np.ndarray = slice(None)) -> tuple[CostResult, np.ndarray]:
+    def place(
+        self, actions: np.ndarray, idx: slice | np.ndarray = slice(None), active: np.ndarray | None = None
+    ) -> tuple[CostResult, np.ndarray]:
         """Place the next waypoint of copies ``idx`` and score the completed paths.
 
         Args:
             actions: ``(b, M, 3)`` float64, already checked and clipped to [-1, 1].
             idx: which copies (a slice or an integer index array of length ``b``); every one of
                 them must have ``step_index < K``.
+            active: None (every UAV flies) or ``(b, M)`` bool: the cost is that of the active UAVs
+                alone (``PathCost(..., active=active)``: an inactive UAV's share is 0).
 
         Returns:
             ``(res, reward)``: the ``CostResult`` of the ``b`` completed paths (one batched cost
@@ -138,7 +142,7 @@ class SequentialPlanner:
             self.waypoints[idx] = wp
         self.position[idx] = w
         self.step_index[idx] = k + 1
-        res = self.cost(wp)
+        res = self.cost(wp) if active is None else self.cost(wp, active=active)
         g = self.returns[idx]
         reward = -np.asarray(res.per_uav_total, dtype=np.float64) - g
         self.returns[idx] = g + reward

@@ -137,6 +137,7 @@ class FleetParallelEnv(ParallelEnv):
         self.episode_length = world.episode_length
         self.max_cycles = check_max_cycles(max_cycles)
         self.possible_agents = [f"uav_{i}" for i in range(self.n_uav)]
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
         self.agents: list[str] = []
         low, high = world.low, world.high
         self._action_shape = world.action_shape
@@ -177,9 +178,15 @@ class FleetParallelEnv(ParallelEnv):
         """The scenario's ``PlanningProblem`` (scored by :attr:`cost`)."""
         return self._world.problem
 
-    def _observations(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+    def _observations(self, obs: np.ndarray, agents: list[str]) -> dict[str, np.ndarray]:
         self._last_obs = obs
-        return {a: obs[i].copy() for i, a in enumerate(self.possible_agents)}
+        return {a: obs[self._index[a]].copy() for a in agents}
+
+    @property
+    def mask(self) -> np.ndarray:
+        """``(M,)`` bool: which of ``possible_agents`` fly this episode (all True without ``fleet_size``)."""
+        active = self._world.active
+        return np.ones(self.n_uav, dtype=np.bool_) if active is None else active[0].copy()
 
     def state(self) -> np.ndarray:
         """The global state (for centralised critics): the agents' latest observations, concatenated
@@ -199,13 +206,14 @@ class FleetParallelEnv(ParallelEnv):
         )
         if sc is not None:
             self._world.set_scenario(sc)
-        else:
-            self._world.reset()
-        self.agents = list(self.possible_agents)
+        w = self._world
+        active = w.sizer.draw([self.np_random]) if w.sizer.enabled else None  # after the scenario's draw
+        w.reset(active=active)
+        self.agents = [a for a, on in zip(self.possible_agents, self.mask, strict=True) if on]
         self._flown = None
         if self.render_mode == "human":
             self.render()
-        return self._observations(self._world.start_obs.copy()), {a: {} for a in self.agents}
+        return self._observations(w.start_observations()[0], self.agents), {a: {} for a in self.agents}
 
     def _joint_action(self, actions: dict) -> np.ndarray:
         if not isinstance(actions, dict):
@@ -218,26 +226,30 @@ class FleetParallelEnv(ParallelEnv):
             raise ValueError(
                 f"actions must hold exactly one entry per live agent {self.agents}; missing {missing}, unexpected {extra}"
             )
-        return np.stack([C.check_action(actions[a], self._action_shape, f"actions[{a!r}]") for a in self.agents])
+        joint = np.zeros((self.n_uav, *self._action_shape))  # absent UAVs (fleet_size): ignored
+        for a in self.agents:
+            joint[self._index[a]] = C.check_action(actions[a], self._action_shape, f"actions[{a!r}]")
+        return joint
 
     def step(
         self, actions: dict[str, Any]
     ) -> tuple[dict[str, np.ndarray], dict[str, float], dict[str, bool], dict[str, bool], dict[str, dict[str, Any]]]:
         if not self.agents:
             raise C.needs_reset(type(self).__name__)
+        live = self.agents
         a = self._joint_action(actions)  # (M, 3) or (M, 3K)
         obs, reward, res, step, flown = self._world.step(a[None])
         done = bool(step[0] == self.episode_length)
         truncated = not done and self.max_cycles is not None and int(step[0]) >= self.max_cycles
         self._flown = flown[0]
         arrays = self._world.infos(res, step, flown, np.array([done]))
-        infos = {agent: agent_info(arrays, 0, i) for i, agent in enumerate(self.possible_agents)}
-        rewards = {agent: float(reward[0, i]) for i, agent in enumerate(self.possible_agents)}
-        terminations = {a: done for a in self.possible_agents}
-        truncations = {a: truncated for a in self.possible_agents}
+        infos = {agent: agent_info(arrays, 0, self._index[agent]) for agent in live}
+        rewards = {agent: float(reward[0, self._index[agent]]) for agent in live}
+        terminations = {a: done for a in live}
+        truncations = {a: truncated for a in live}
         if done or truncated:
             self.agents = []
-        observations = self._observations(obs[0])
+        observations = self._observations(obs[0], live)
         if self.render_mode == "human":
             self.render()
         return observations, rewards, terminations, truncations, infos
@@ -253,7 +265,7 @@ class FleetParallelEnv(ParallelEnv):
             wp = w.problem.straight_line()  # before the step: the straight reference
         else:
             wp = w.planner.waypoints[0]
-        return self._renderer.render(w.scenario, np.array(wp), positions)
+        return self._renderer.render(w.scenario, np.array(wp), positions, None if w.active is None else w.active[0])
 
     def close(self) -> None:
         self._renderer.close()

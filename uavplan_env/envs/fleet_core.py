@@ -20,6 +20,14 @@ The options MARL papers vary (fields of :class:`uavplan_env.envs.config.EnvConfi
 * ``team_reward``: every agent receives the fleet's reward divided by ``M`` instead of its own
   share; either way the rewards sum over the agents to the fleet's reward, so the fleet's return
   is ``-(fleet cost)``.
+* ``fleet_size`` (None: all M UAVs fly): each reset gives every copy a fleet, a bool mask ``(M,)``
+  (:mod:`uavplan_env.envs.fleet_size`; :attr:`FleetWorld.active` ``(B, M)``). Shapes stay at the
+  maximum M. The cost is that of the active UAVs alone (``PathCost(..., active=mask)``); a padded
+  (absent) UAV's action is ignored (taken as 0), its observation reads zeros, its reward is 0 (the
+  team reward is the fleet reward divided by the active count), and to every teammate it is
+  absent: offset ``(0, 0, 0)`` and flag 0. With ``fleet_size`` the observation gains the
+  ``M - 1`` flags (as with ``teammate_radius``; with both, a flag is 1 for a teammate that flies
+  and is within the radius).
 """
 
 from __future__ import annotations
@@ -32,6 +40,7 @@ from uavplan_env.cost import TERMS
 from uavplan_env.envs import _common as C
 from uavplan_env.envs.config import EnvConfig, EnvConfigError, check_flag
 from uavplan_env.envs.core import OneShotDecoder, SequentialPlanner
+from uavplan_env.envs.fleet_size import FleetSize
 from uavplan_env.envs.info import TERM_KEYS, reason_codes
 from uavplan_env.envs.observation import observation_bounds
 
@@ -55,11 +64,16 @@ FLAT_KEYS = (
 def fleet_observation_bounds(config: EnvConfig, n_uav: int) -> tuple[np.ndarray, np.ndarray]:
     """``(low, high)`` float32 ``(D,)`` of one agent's fleet observation under ``config``'s options."""
     low, high = observation_bounds(config.terrain_grid, config.n_threats, n_uav)
-    extra = (n_uav - 1 if config.teammate_radius is not None else 0) + (n_uav if config.agent_id else 0)
+    extra = (n_uav - 1 if has_flags(config) else 0) + (n_uav if config.agent_id else 0)
     return (
         np.concatenate([low, np.zeros(extra, dtype=np.float32)]),
         np.concatenate([high, np.ones(extra, dtype=np.float32)]),
     )
+
+
+def has_flags(config: EnvConfig) -> bool:
+    """Whether the fleet observation carries the ``M - 1`` teammate flags (``teammate_radius`` or ``fleet_size``)."""
+    return config.teammate_radius is not None or config.fleet_size is not None
 
 
 class FleetWorld:
@@ -85,6 +99,9 @@ class FleetWorld:
         self.others = np.array([[j for j in range(m) if j != i] for i in range(m)], dtype=np.int64).reshape(m, m - 1)
         self._ids = np.eye(m, dtype=np.float32)
         self.step_index = np.zeros(self.B, dtype=np.int64)  # one-shot: 0 or 1
+        self.sizer = FleetSize(config.fleet_size, m)
+        #: ``(B, M)`` bool: who flies in each copy's episode (None without ``fleet_size``: everyone)
+        self.active: np.ndarray | None = np.ones((self.B, m), dtype=np.bool_) if self.sizer.enabled else None
         self.set_scenario(scenario)
 
     def set_scenario(self, sc: Any) -> None:
@@ -100,14 +117,28 @@ class FleetWorld:
         self.start_obs = self.observe(self.starts[None], np.zeros(1))[0]  # (M, D)
         self.reset()
 
-    def reset(self, idx: Any = slice(None)) -> None:
-        """Put copies ``idx`` back at their starts."""
+    def reset(self, idx: Any = slice(None), active: np.ndarray | None = None) -> None:
+        """Put copies ``idx`` back at their starts; with ``fleet_size``, ``active`` ``(b, M)`` bool
+        (from :meth:`FleetSize.draw`) are their new fleets (None: keep them)."""
         self.step_index[idx] = 0
+        if self.active is not None and active is not None:
+            self.active[idx] = active
         if not self.one_shot:
             self.planner.reset(idx)
 
-    def observe(self, pos: np.ndarray, frac: np.ndarray) -> np.ndarray:
-        """Observations ``(b, M, D)`` float32 of fleets at positions ``pos`` ``(b, M, 3)``, ``frac`` ``(b,)``."""
+    def start_observations(self, idx: Any = slice(None)) -> np.ndarray:
+        """First observations ``(b, M, D)`` float32 of copies ``idx`` (just reset)."""
+        if self.active is None:
+            b = np.arange(self.B)[idx].size
+            return np.broadcast_to(self.start_obs, (b, *self.start_obs.shape)).copy()
+        active = self.active[idx]
+        b = active.shape[0]
+        return self.observe(np.broadcast_to(self.starts, (b, self.n_uav, 3)), np.zeros(b), active)
+
+    def observe(self, pos: np.ndarray, frac: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
+        """Observations ``(b, M, D)`` float32 of fleets at positions ``pos`` ``(b, M, 3)``, ``frac``
+        ``(b,)``; ``active`` ``(b, M)`` bool (``fleet_size``): absent UAVs read zeros and are absent
+        to their teammates."""
         b, m = pos.shape[0], self.n_uav
         flat = pos.reshape(b * m, 3)
         others = pos[:, self.others].reshape(b * m, m - 1, 3)
@@ -118,19 +149,28 @@ class FleetWorld:
             others,
         ).reshape(b, m, -1)
         cfg = self.config
-        if cfg.teammate_radius is None and not cfg.agent_id:
+        flags = has_flags(cfg)
+        if not flags and not cfg.agent_id:
             return core
         parts = [core]
-        if cfg.teammate_radius is not None:
-            d = others.reshape(b, m, m - 1, 3) - pos[:, :, None, :]
-            visible = np.einsum("bmjk,bmjk->bmj", d, d) <= cfg.teammate_radius**2  # (b, M, M-1)
+        if flags:
+            if cfg.teammate_radius is not None:
+                d = others.reshape(b, m, m - 1, 3) - pos[:, :, None, :]
+                visible = np.einsum("bmjk,bmjk->bmj", d, d) <= cfg.teammate_radius**2  # (b, M, M-1)
+            else:
+                visible = np.ones((b, m, m - 1), dtype=np.bool_)
+            if active is not None:
+                visible &= active[:, self.others]  # an absent teammate is not visible
             col = core.shape[-1] - 3 * (m - 1)
             offsets = core[..., col:].reshape(b, m, m - 1, 3) * visible[..., None]  # hidden: (0, 0, 0)
             core[..., col:] = offsets.reshape(b, m, 3 * (m - 1))
             parts.append(visible.astype(np.float32))
         if cfg.agent_id:
             parts.append(np.broadcast_to(self._ids[None], (b, m, m)))
-        return np.concatenate(parts, axis=-1)
+        out = np.concatenate(parts, axis=-1)
+        if active is not None:
+            out *= active[..., None]  # padded agents read zeros
+        return out
 
     def step(
         self, actions: np.ndarray, idx: Any = slice(None)
@@ -139,24 +179,32 @@ class FleetWorld:
 
         Returns ``(obs (b, M, D), reward (b, M), res, step (b,), flown (b, M, K, 3))``: ``res`` is
         the ``CostResult`` of the ``b`` completed fleets (one batched cost call) and ``flown`` the
-        completed waypoints it scored (on the last step: the flown ones).
+        completed waypoints it scored (on the last step: the flown ones). With ``fleet_size`` the
+        absent UAVs' actions are ignored and their rewards are 0.
         """
+        active = None if self.active is None else self.active[idx]
+        if active is not None:
+            actions = np.where(active[..., None], actions, 0.0)
         if self.one_shot:
             flown = self.decoder.waypoints(actions.reshape(actions.shape[0], -1))
-            res = self.cost(flown)
+            res = self.cost(flown) if active is None else self.cost(flown, active=active)
             reward = -np.asarray(res.per_uav_total, dtype=np.float64)
             self.step_index[idx] = 1
             step = np.ones(actions.shape[0], dtype=np.int64)
             obs = self.observe(
-                np.broadcast_to(self.goals[None], (actions.shape[0], self.n_uav, 3)), np.ones(actions.shape[0])
+                np.broadcast_to(self.goals[None], (actions.shape[0], self.n_uav, 3)), np.ones(actions.shape[0]), active
             )
         else:
-            res, reward = self.planner.place(actions, idx)
+            res, reward = self.planner.place(actions, idx, active)
             step = self.planner.step_index[idx].copy()
             self.step_index[idx] = step
             flown = self.planner.waypoints[idx].copy()
-            obs = self.observe(self.planner.position[idx], step / self.n_waypoints)
-        if self.config.team_reward:
+            obs = self.observe(self.planner.position[idx], step / self.n_waypoints, active)
+        if active is not None:
+            reward = np.where(active, reward, 0.0)
+            if self.config.team_reward:
+                reward = active * (reward.sum(axis=1, keepdims=True) / active.sum(axis=1, keepdims=True))
+        elif self.config.team_reward:
             reward = np.repeat(reward.sum(axis=1, keepdims=True) / self.n_uav, self.n_uav, axis=1)
         return obs, reward, res, step, flown
 

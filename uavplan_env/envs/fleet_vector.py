@@ -122,6 +122,7 @@ class FleetVectorEnv:
         self._obs = np.zeros((n, m, world.obs_size), dtype=np.float32)
         self._live = np.zeros(n, dtype=np.bool_)  # between a reset and the episode's end
         self._np_random: np.random.Generator | None = None
+        self._copy_rngs: list[np.random.Generator] | None = None  # fleet_size: copy i's draws
 
     @property
     def scenario(self) -> Any:
@@ -135,6 +136,33 @@ class FleetVectorEnv:
         if self._np_random is None:
             self._np_random, _ = seeding.np_random()
         return self._np_random
+
+    @property
+    def copy_generators(self) -> list[np.random.Generator]:
+        """The generators of the copies' fleet draws (``fleet_size``): ``reset(seed=s)`` seeds copy
+        ``i``'s with ``s + i``, so copy ``i`` draws the fleets of ``multi_uav_v0.parallel_env`` seeded
+        with ``s + i`` (Gymnasium's vector-env seeding)."""
+        if self._copy_rngs is None:
+            self._copy_rngs = [seeding.np_random()[0] for _ in range(self.num_envs)]
+        return self._copy_rngs
+
+    @property
+    def mask(self) -> np.ndarray:
+        """``(num_envs, M)`` bool: which agents fly in each copy's current episode (``fleet_size``;
+        all True without it)."""
+        active = self._world.active
+        return np.ones((self.num_envs, self.n_uav), dtype=np.bool_) if active is None else active.copy()
+
+    def _reset_rows(self, rows: Any) -> None:
+        """Reset copies ``rows`` (a slice or an index array): draw their fleets, put them at their starts."""
+        w = self._world
+        if not w.sizer.enabled:
+            w.reset(rows)
+            self._obs[rows] = w.start_obs
+            return
+        gens = self.copy_generators
+        w.reset(rows, w.sizer.draw([gens[i] for i in np.arange(self.num_envs)[rows]]))
+        self._obs[rows] = w.start_observations(rows)
 
     @property
     def step_index(self) -> np.ndarray:
@@ -160,6 +188,8 @@ class FleetVectorEnv:
         """Reset every copy (or only ``options["reset_mask"]``'s); returns ``(obs, infos)`` of all copies."""
         if seed is not None:
             self._np_random, _ = seeding.np_random(seed)
+            if self._world.sizer.enabled:
+                self._copy_rngs = [seeding.np_random(seed + i)[0] for i in range(self.num_envs)]
         mask = C.check_reset_options(options, RESET_OPTIONS).get("reset_mask")
         if mask is None:
             rows: Any = slice(None)
@@ -170,10 +200,12 @@ class FleetVectorEnv:
                     f"options['reset_mask'] must be a bool array of shape ({self.num_envs},), got {m.dtype} {m.shape}"
                 )
             rows = np.flatnonzero(m)
-        self._world.reset(rows)
-        self._obs[rows] = self._world.start_obs
+        self._reset_rows(rows)
         self._live[rows] = True
-        return self._split(self._obs), {a: {} for a in self.possible_agents}
+        active = self._world.active
+        if active is None:
+            return self._split(self._obs), {a: {} for a in self.possible_agents}
+        return self._split(self._obs), {a: {"mask": active[:, i].copy()} for i, a in enumerate(self.possible_agents)}
 
     def _joint_action(self, actions: Any) -> np.ndarray:
         shape = (self.num_envs, *self.action_shape)
@@ -224,15 +256,17 @@ class FleetVectorEnv:
         )
         arrays = w.infos(res, step, flown, terminated)
         ended = terminated | truncated
+        self._obs = obs
         if ended.any():
             if self.autoreset_mode == "SameStep":
                 arrays["final_obs"] = obs.copy()
-                rows = np.flatnonzero(ended)
-                w.reset(rows)
-                obs[rows] = w.start_obs
+                if w.active is not None:
+                    arrays["final_mask"] = w.active.copy()
+                self._reset_rows(np.flatnonzero(ended))
             else:
                 self._live[ended] = False
-        self._obs = obs
+        if w.active is not None:
+            arrays["mask"] = w.active.copy()
         return obs, reward, terminated, truncated, arrays
 
     def close(self) -> None:

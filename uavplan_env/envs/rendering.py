@@ -28,12 +28,20 @@ def check_render_mode(render_mode: str | None) -> str | None:
     return render_mode
 
 
-def frame(scenario: Scenario, waypoints: np.ndarray, positions: np.ndarray | None = None) -> np.ndarray:
+def frame(
+    scenario: Scenario, waypoints: np.ndarray, positions: np.ndarray | None = None, active: np.ndarray | None = None
+) -> np.ndarray:
     """uint8 ``(H, W, 3)`` 3-D picture of ``scenario`` with the B-spline paths through ``waypoints``
-    ``(M, K, 3)`` and the UAVs drawn at ``positions`` ``(M, 3)`` (if given)."""
+    ``(M, K, 3)`` and the UAVs drawn at ``positions`` ``(M, 3)`` (if given); with ``active`` ``(M,)``
+    bool (``fleet_size``) only the flying UAVs are drawn, each in its own colour."""
     from uavplan_env import render
 
-    return render.render_rgb(scenario, paths=waypoints, positions=positions)
+    if active is None or active.all():
+        return render.render_rgb(scenario, paths=waypoints, positions=positions)
+    lines = render.as_fleets(scenario, waypoints, None)[0].copy()  # (M, n_samples, 3) sampled paths
+    lines[~active] = np.nan  # matplotlib draws nothing at NaN: the others keep their colours
+    pos = None if positions is None else np.where(active[:, None], positions, np.nan)
+    return render.render_rgb(scenario, paths=lines, positions=pos, smooth=False)
 
 
 def interactive_backend() -> bool:
@@ -87,11 +95,15 @@ class EnvRenderer:
         self._viewer: HumanViewer | None = None
 
     def render(
-        self, scenario: Scenario, waypoints: np.ndarray, positions: np.ndarray | None = None
+        self,
+        scenario: Scenario,
+        waypoints: np.ndarray,
+        positions: np.ndarray | None = None,
+        active: np.ndarray | None = None,
     ) -> np.ndarray | None:
         if self.mode is None or (self.mode == "human" and not interactive_backend()):
             return None
-        rgb = frame(scenario, waypoints, positions)
+        rgb = frame(scenario, waypoints, positions, active)
         if self.mode == "rgb_array":
             return rgb
         if self._viewer is None:
