@@ -172,6 +172,8 @@ class FleetSB3VecEnv(_sb3_vec_env_base()):  # type: ignore[misc]
     ``is_success``, ...); other steps' infos are empty dicts (SB3 wants a list of ``N * M`` dicts:
     that list is the only per-sub-env Python work, and it is filled only at episode ends).
     ``TimeLimit.truncated`` marks the ``max_cycles`` truncations so SB3 bootstraps them.
+    ``fleet_size`` is refused: an SB3 ``VecEnv`` has no per-agent mask, so PPO would learn from the
+    padded agents' rows (``FleetVectorEnv`` and ``FleetTorchEnv`` carry the mask).
 
     Args:
         num_fleets: ``N``, fleet copies (>= 1).

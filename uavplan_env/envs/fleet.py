@@ -51,8 +51,10 @@ class FleetParallelEnv(ParallelEnv):
     Per agent the single-UAV layout (:mod:`uavplan_env.envs.observation`) plus the offsets of the
     other ``M - 1`` UAVs, ``Box(low, high, (8 + G*G + 5*T + 3(M-1),), float32)``, finite bounds;
     with ``teammate_radius`` also ``M - 1`` visibility flags, with ``agent_id`` the agent's one-hot
-    id (``M``) (:mod:`uavplan_env.envs.fleet_core`).
-    ``state()`` (``state_space``) is all agents' observations concatenated in agent order.
+    id (``M``) (:mod:`uavplan_env.envs.fleet_core`); with ``fleet_size`` the ``M - 1`` flags also
+    mark absent teammates (flag 0, offset zeros).
+    ``state()`` (``state_space``) is all agents' observations concatenated in agent order (zero
+    rows for UAVs that do not fly this episode).
 
     ## Rewards
 
@@ -61,12 +63,18 @@ class FleetParallelEnv(ParallelEnv):
     ``Phi_m(k-1) - Phi_m(k)`` afterwards, so its return is ``-Phi_m(K)`` and the SUM of the agents'
     undiscounted returns is ``-(fleet cost)`` of the flown paths. One-shot: agent m receives
     ``-per_uav_total[m]``, again summing to ``-(fleet cost)``. ``team_reward=True``: every agent
-    receives the fleet's reward divided by ``M`` (the same sums).
+    receives the fleet's reward divided by ``M`` (the same sums). With ``fleet_size`` the fleet is
+    the UAVs that fly this episode, scored alone (``PathCost(..., active=mask)``), and the team
+    reward is divided by their number.
 
     ## Starting State
 
     Every UAV at its start. ``randomize=True`` draws a procedural M-UAV scenario of ``difficulty``
-    per ``reset(seed=...)``; ``reset(options={"scenario": ...})`` swaps it. Other keys raise
+    per ``reset(seed=...)``; ``reset(options={"scenario": ...})`` swaps it. ``fleet_size`` (None, an
+    int or ``(lo, hi)``, ``1 <= lo <= hi <= M``): each reset then draws from ``np_random`` (after the
+    scenario) how many and which UAVs fly (:mod:`uavplan_env.envs.fleet_size`); ``agents`` is that
+    subset, in scenario order, ``mask`` its ``(M,)`` bool form, and only those agents act,
+    observe and are rewarded. Other keys raise
     ``ValueError`` naming the allowed ones, except ``"options"``, the key PettingZoo's own API
     checkers probe ``reset`` with (accepted and ignored).
 
@@ -93,7 +101,7 @@ class FleetParallelEnv(ParallelEnv):
     uavplan_env.multi_uav_v0.parallel_env(scenario="paper-three", n_waypoints=None, one_shot=False,
         randomize=False, difficulty="easy", move_scale=1.5, terrain_grid=5, terrain_spacing=0.06,
         n_threats=3, render_mode=None, info="flat", teammate_radius=None, agent_id=False,
-        team_reward=False, max_cycles=None)
+        team_reward=False, fleet_size=None, max_cycles=None)
     ```
 
     The fields of :class:`uavplan_env.envs.config.EnvConfig` (``scenario``: name, TOML path or

@@ -52,6 +52,17 @@ class FleetVectorEnv:
     of the PettingZoo env (``waypoints``: ``(num_envs, K, 3)``). Rewards and infos are those of the
     PettingZoo env, so every copy's fleet return is ``-(fleet cost)`` of its flown paths.
 
+    ## Fleet size (``fleet_size``)
+
+    Each copy draws its fleet at every reset (autoreset included) from its own generator
+    (:attr:`copy_generators`; ``reset(seed=s)`` seeds copy ``i`` with ``s + i``, as the PettingZoo
+    env seeded with ``s + i`` draws). Shapes stay ``(num_envs, M, ...)``; padded agents (UAVs not
+    flying) read zero observations, get reward 0 and their actions are ignored. :attr:`mask`
+    ``(num_envs, M)`` bool; ``infos[agent]["mask"]`` ``(num_envs,)`` (reset and step; in
+    :meth:`step_arrays` ``info["mask"]`` ``(num_envs, M)``) is the mask of the returned
+    observations; under ``SameStep`` ``final_mask`` (beside ``final_obs``) is the fleet of the
+    episode that just ended, whose rewards this step returns.
+
     ## Episode ends and autoreset
 
     A copy terminates after ``K`` steps (one-shot: 1) and is truncated after ``max_cycles`` steps
