@@ -268,3 +268,14 @@ def test_world_checks_the_climb_limit_of_its_uav(backend: str) -> None:
     for bad in (2, -1, 1.0, True):
         with pytest.raises(ValueError, match=r"uav: got .*; allowed: a UAV index, an integer in \[0, 2\)"):
             ue.World(sc, uav=bad)  # type: ignore[arg-type]
+
+
+def test_the_fleet_animation_flies_each_uav_at_its_own_speed() -> None:
+    from uavplan_env import render
+
+    sc = flat([[0, 0, 10], [20, -30, 10]], [[40, 0, 10], [20, 10, 10]], uav_speed=(None, 1.5))
+    S = ue.PathCost(sc, backend="numpy")(straight(sc), return_samples=True).samples
+    assert S is not None
+    P = render.fleet_positions(sc, S[0], [10.0, 20.0, 30.0])  # (times, uav, 3)
+    np.testing.assert_allclose(P[:, 0, 0], [10.0, 20.0, 30.0], atol=1e-9)  # A at speed 1
+    np.testing.assert_allclose(P[:, 1, 1], [-15.0, 0.0, 10.0], atol=1e-9)  # B at 1.5, arrived by t = 26.7

@@ -30,6 +30,9 @@ Terms (per UAV, "before weights"; the fleet's term is the sum over its UAVs):
   between consecutive sample intervals: 0 for a straight path, growing with each turn. The flight
   limits are checked on the same intervals and their penalties are carried by this term:
 
+  Each UAV is held to its own limits (its [[uav]] ``theta_max_deg`` / ``climb_max_deg``, else the
+  fleet-wide ``path.*`` value: ``Scenario.uav_setting``).
+
   - turn ("turn"): ``theta_k > theta_max`` is infeasible. Samples are ``ds = L/(n_samples-1)``
     apart, so this is a minimum turning radius ``R_min = ds / (2 sin(theta_max/2))`` (for
     paper-single, L ~ 150, theta_max = 60 degrees: R_min ~ 1.5 units);
@@ -51,11 +54,13 @@ Terms (per UAV, "before weights"; the fleet's term is the sum over its UAVs):
     radar test uses the whole sphere, whose lower half is underground anyway;
   - map box ("out-of-map"): every sample inside the box (up to 1e-9 of its span, so that
     waypoints on the boundary are not flagged through float rounding of the spline).
-* ``collision`` J_m (errata E2): UAVs fly their sampled paths at the scenario's common speed on a
-  shared clock, so at clock tick j every UAV is at arc length ``s_j = j/(n_samples-1) * max_u L_u``;
+* ``collision`` J_m (errata E2): UAVs fly their sampled paths, each at its own constant speed v_u
+  (``Scenario.uav_setting("speed")``), on a shared clock that runs until the last arrival,
+  ``T = max_u L_u / v_u``, so at clock tick j UAV u is at arc length
+  ``s_j = min(j/(n_samples-1) * T * v_u, L_u)`` (one common speed: ``min(j/(n_samples-1) * max_u L_u, L_u)``);
   a UAV that has arrived hovers at its goal ("hover at goal": conservative, and why goals must be
   separated). With ``timing = "synchronous"`` UAV u is at ``s_j = j/(n_samples-1) * L_u`` instead
-  (all arrive together). Between ticks the relative motion of each pair is linear, and the pair's
+  (all arrive together, speeds unused). Between ticks the relative motion of each pair is linear, and the pair's
   exact closest approach over each tick interval is tested: closer than ``safe_separation`` is
   infeasible ("separation"). One-UAV: always 0.
 
@@ -94,6 +99,9 @@ Memory: populations are scored in chunks of ``CHUNK_PATHS`` paths (fleets x UAVs
 memory of a call is bounded by one chunk's temporaries (about 40 MiB with the numba kernel and
 300 MiB with the numpy reference at 100 samples) plus the (pop, n_uav)-sized results, whatever
 the population; the results are identical to one unchunked call.
+
+The ``active`` mask (:meth:`PathCost.__call__`): an inactive UAV scores nothing and is in no pair;
+the fleet costs what the sub-scenario of its active UAVs costs (``Scenario.subfleet``).
 
 Identity (exact by construction, up to float rounding):
 ``total == w1*path + w2*height + w3*curve + threat + collision``, fleet-wide and per UAV, and

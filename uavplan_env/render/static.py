@@ -370,7 +370,7 @@ def _arc_length_at(sc: Scenario, L: np.ndarray, t: np.ndarray) -> np.ndarray:
     if sc.timing == "synchronous":
         T = L.max() / sc.speed
         return L[:, None] * (np.clip(t[None] / T, 0.0, 1.0) if T > 0 else np.ones((1, len(t))))
-    return np.minimum(sc.speed * t[None], L[:, None])
+    return np.minimum(sc.uav_setting("speed")[:, None] * t[None], L[:, None])
 
 
 def fleet_positions(sc: Scenario, samples: np.ndarray, times: ArrayLike) -> np.ndarray:
@@ -378,7 +378,8 @@ def fleet_positions(sc: Scenario, samples: np.ndarray, times: ArrayLike) -> np.n
 
     ``samples``: the sampled paths (n_uav, n_points, 3), e.g. ``PathCost(sc)(W[None],
     return_samples=True).samples[0]``. Every UAV flies its polyline at arc length ``s``:
-    ``"constant-speed"``: ``s = min(speed * t, L_u)`` (an arrived UAV hovers at its goal);
+    ``"constant-speed"``: ``s = min(v_u * t, L_u)`` with v_u the UAV's own speed
+    (``Scenario.uav_setting("speed")``; an arrived UAV hovers at its goal);
     ``"synchronous"``: ``s = L_u * min(t / T, 1)`` with ``T = max_u L_u / speed`` (all arrive at T).
     """
     S = np.asarray(samples, dtype=np.float64)
@@ -417,8 +418,8 @@ def animate_fleet(
     Positions are those the cost model uses: the sampled paths of ``PathCost(sc)(W,
     return_samples=True)`` flown as in :func:`fleet_positions`.
 
-    Timing: the flight lasts ``T = max_u L_u / speed`` (``L_u``: arc length of UAV u's sampled
-    path). The GIF plays ``time_scale`` flight-time units per second (default ``T / seconds``,
+    Timing: the flight lasts ``T = max_u L_u / v_u`` (``L_u``: arc length of UAV u's sampled
+    path, ``v_u`` its speed; synchronous timing: ``max_u L_u / speed``). The GIF plays ``time_scale`` flight-time units per second (default ``T / seconds``,
     a ``seconds``-long GIF) at ``fps`` frames per second (one of :data:`GIF_FPS`, which GIF delays
     play exactly): ``frames = ceil(T * fps / time_scale) + 1``, frame k at ``t = min(k *
     time_scale / fps, T)`` (the last one at arrival), so the GIF lasts ``frames / fps`` seconds:
@@ -439,7 +440,8 @@ def animate_fleet(
         raise ValueError(f"waypoints: expected shape ({sc.n_uav}, {sc.n_waypoints}, 3), got {W.shape}")
     samples = PathCost(sc).smooth(W[None])[0]  # the paths the cost model flies
     cum = _cumulative_length(samples)
-    T = float(cum[:, -1].max()) / sc.speed
+    speed = np.full(sc.n_uav, sc.speed) if sc.timing == "synchronous" else sc.uav_setting("speed")
+    T = float((cum[:, -1] / speed).max())
     if time_scale is None:
         if (
             isinstance(seconds, bool)

@@ -28,11 +28,17 @@ TOML layout (every key but ``map`` and ``[[uav]]`` is optional; defaults in :dat
                grid = "heights.npy"   grid_extent = [x0, x1, y0, y1]      # optional user grid
     [threats]  radars = [[x, y, R], ...]   nofly = [[x, y, R, H], ...]
     [[uav]]    start = [x, y, z]   goal = [x, y, z]                       # one table per UAV
+               speed = 1.5   theta_max_deg = 40.0   climb_max_deg = 30.0   # optional, the UAV's own
     [path]     n_waypoints = 10   n_samples = 100   theta_max_deg = 60.0   climb_max_deg = 45.0
                min_clearance = 3.0
     [cost]     weights = [0.4, 0.4, 0.2]
     [fleet]    speed = 1.0   safe_separation = 5.0   timing = "constant-speed"
     [penalty]  mode = "finite"   constant = 1e4   slope = 1e3
+
+A UAV's own ``speed`` / ``theta_max_deg`` / ``climb_max_deg`` (fields ``uav_speed``,
+``uav_theta_max_deg``, ``uav_climb_max_deg``: None, or one entry per UAV, None where it flies with
+the fleet-wide value) fall back to ``[fleet] speed`` / ``[path] theta_max_deg`` / ``climb_max_deg``;
+:meth:`Scenario.uav_setting` resolves them.
 
 Every bad input raises one :class:`ScenarioError` naming the field (as its TOML key) and the
 allowed range.
@@ -110,8 +116,9 @@ DEFAULTS: dict[str, Any] = {
     # 100 samples: ~1.5-unit spacing on a 150-unit path; thin obstacles are caught by exact
     # segment checks, not by denser sampling.
     "n_samples": 100,
-    # speed 1 unit per time unit: all UAVs share it, so collision geometry does not depend on it;
-    # it only scales arrival times.
+    # speed 1 unit per time unit: a fleet sharing it has collision geometry independent of it (it
+    # only scales arrival times); a UAV may fly at its own speed ([[uav]] speed), and then the
+    # ratios of the speeds shape J_m.
     "speed": 1.0,
     # safe separation 5 units: the value used by the public multi-UAV templates.
     "safe_separation": 5.0,

@@ -11,7 +11,8 @@
   segment, not samples), inside the box iff both ends are (the box is convex), terrain clearance
   at both ends and at points at most ``resolution`` world units apart in between (``None``:
   ends only, which is what the cost checks on its sample intervals), and the flight-path angle
-  against ``climb_max`` ("climb", when ``limits=True``);
+  against ``climb_max`` ("climb", when ``limits=True``) of the World's UAV (``World(sc, uav=u)``
+  or ``world.for_uav(u)``; default UAV 0: in a scenario without per-UAV limits, the fleet-wide one);
 * ``clearance(P)`` -> (N,): the signed distance of each point to the nearest constraint
   (terrain: vertical height above ``min_clearance``; radars and no-fly zones: Euclidean
   distance to the sphere / solid cylinder; the box: distance to its nearest face); negative

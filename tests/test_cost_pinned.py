@@ -1,0 +1,62 @@
+"""Pinned costs: the built-ins' costs on fixed random fleets, stored to the bit.
+
+``tests/data/cost_pinned.json`` holds, for each of the four original built-ins, 16 seeded fleets
+scored by both backends under both timings (per-UAV totals as exact float reprs, and reasons). It
+was written at commit 8f7f541, before per-UAV speeds and limits and the ``active`` mask existed,
+by this module: ``.venv/bin/python tests/test_cost_pinned.py --write``. A scenario without per-UAV
+settings must still cost exactly that (and so must a faster kernel, which may not change a bit).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import uavplan_env as ue
+
+PINNED = Path(__file__).resolve().parent / "data" / "cost_pinned.json"
+NAMES = ("paper-single", "paper-three", "dense-threats", "crossing-fleet")
+TIMINGS = ("constant-speed", "synchronous")
+
+
+def _fleets(sc: ue.Scenario) -> np.ndarray:
+    """16 fleets (16, n_uav, n_waypoints, 3): 8 random over the map, 8 near the straight lines."""
+    rng = np.random.default_rng(2026)
+    W = rng.uniform(sc.box[:, 0], sc.box[:, 1], (16, sc.n_uav, sc.n_waypoints, 3))
+    t = np.linspace(0.0, 1.0, sc.n_waypoints + 2)[1:-1, None]
+    W[8:] = sc.starts[:, None] + t * (sc.goals - sc.starts)[:, None] + rng.normal(0.0, 2.0, (8, sc.n_uav, 1, 3))
+    return W
+
+
+def _outputs(name: str, timing: str, backend: str) -> dict[str, Any]:
+    sc = ue.load_scenario(name)
+    res = ue.PathCost(sc.replace(timing=timing), backend=backend)(_fleets(sc))
+    return {
+        "per_uav_total": [[repr(float(v)) for v in row] for row in res.per_uav_total],
+        "per_uav_reason": res.per_uav_reason.tolist(),
+    }
+
+
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+@pytest.mark.parametrize("name", NAMES)
+def test_costs_equal_the_pinned_values_to_the_bit(name: str, backend: str) -> None:
+    if backend == "numba":
+        pytest.importorskip("numba")
+    pinned = json.loads(PINNED.read_text())
+    for timing in TIMINGS:
+        want = pinned[f"{name}|{timing}|{backend}"]
+        got = _outputs(name, timing, backend)
+        assert got["per_uav_reason"] == want["per_uav_reason"]
+        assert got["per_uav_total"] == want["per_uav_total"], f"{name} {timing} {backend}"
+
+
+if __name__ == "__main__" and sys.argv[1:] == ["--write"]:
+    doc = {f"{n}|{t}|{b}": _outputs(n, t, b) for n in NAMES for t in TIMINGS for b in ("numpy", "numba")}
+    PINNED.parent.mkdir(exist_ok=True)
+    PINNED.write_text(json.dumps(doc, indent=0) + "\n")
+    print(f"wrote {PINNED} ({len(doc)} entries)")
