@@ -107,6 +107,49 @@ def test_prioritised_fleet_is_separated():
     assert "separation" in alone.reason[0]
 
 
+def test_prioritised_planning_flies_each_uav_at_its_own_speed():
+    pytest.importorskip("skimage")
+    # level routes crossing at (20, 0): 7.07 apart at one speed, a meeting when UAV 1 flies 1.5x
+    # (tests/test_uav_settings.py); UAV 1 replans only then
+    sc = ue.Scenario(
+        starts=[[0.0, 0.0, 10.0], [20.0, -30.0, 10.0]],
+        goals=[[40.0, 0.0, 10.0], [20.0, 10.0, 10.0]],
+        height_grid=ue.HeightGrid(np.zeros((2, 2)), (0.0, 100.0, -50.0, 50.0)),
+        y_range=(-50.0, 50.0),
+        min_clearance=1.0,
+        n_waypoints=6,
+        n_samples=60,
+    )
+    same = planners.plan("astar", sc, resolution=2.0)
+    assert same.feasible and same.info[1]["replans"] == 0
+    fast = planners.plan("astar", sc.replace(uav_speed=(None, 1.5)), resolution=2.0)
+    assert fast.feasible, fast.cost.reason
+    assert fast.info[1]["replans"] >= 1
+
+
+def test_each_uav_is_planned_under_its_own_climb_limit():
+    pytest.importorskip("ompl")
+    # both climb 50 over 80 (32 degrees): UAV 0 may (45), UAV 1 (30) must lengthen its route
+    sc = ue.Scenario(
+        starts=[[10.0, 25.0, 5.0], [10.0, 75.0, 5.0]],
+        goals=[[90.0, 25.0, 55.0], [90.0, 75.0, 55.0]],
+        height_grid=FLAT,
+        min_clearance=1.0,
+        n_waypoints=6,
+        n_samples=60,
+        uav_climb_max_deg=(None, 30.0),
+    )
+    res = planners.plan("rrtstar", sc, time_limit=1.0, seed=1)
+    assert res.found == [True, True]
+    w = World(sc)
+    V = res.polylines[1]
+    assert w.for_uav(1).segments_free(V[:-1], V[1:]).free.all()  # within UAV 1's own 30 degrees
+    assert np.linalg.norm(np.diff(V[:, :2], axis=0), axis=1).sum() >= 50.0 / np.tan(np.radians(30.0)) - 1e-6
+    straight = np.stack([sc.starts[1], sc.goals[1]])
+    assert w.segments_free(straight[:-1], straight[1:]).free.all()  # UAV 0's limit would pass it
+    assert not w.for_uav(1).segments_free(straight[:-1], straight[1:]).free.any()
+
+
 # ---------------------------------------------------------------------- uavplan plan --algorithm PLANNER
 def _plan_args(tmp_path, *extra):
     import argparse
