@@ -216,8 +216,9 @@ def _compare(kwargs: dict, steps: int, one_shot: bool = False, seed: int = 0, n:
     [
         {"fleet_size": (1, 3)},
         {"fleet_size": (1, 2), "teammate_radius": 30.0, "agent_id": True, "team_reward": True, "info": "rich"},
+        {"fleet_size": (1, 3), "randomize": True},
     ],
-    ids=["fleet_size", "with-options"],
+    ids=["fleet_size", "with-options", "randomize"],
 )
 def test_batched_env_matches_the_pettingzoo_env_copy_for_copy(kwargs):
     _compare(kwargs, steps=3 * K + 1)  # three episodes: autoreset draws new fleets
@@ -257,7 +258,10 @@ def test_sb3_vec_env_refuses_fleet_size():
 
 
 # ---------------------------------------------------------------- TorchRL
-@pytest.mark.parametrize("kwargs", [{}, {"one_shot": True, "agent_id": True}, {"max_cycles": 2, "team_reward": True}])
+@pytest.mark.parametrize(
+    "kwargs",
+    [{}, {"one_shot": True, "agent_id": True}, {"max_cycles": 2, "team_reward": True}, {"randomize": True}],
+)
 def test_torchrl_check_env_specs_passes_with_fleet_size(kwargs):
     pytest.importorskip("torchrl")
     from torchrl.envs.utils import check_env_specs

@@ -50,7 +50,8 @@ def _compare(kwargs: dict, steps: int, one_shot: bool = False, max_cycles: int |
 
 
 @pytest.mark.parametrize(
-    "kwargs", [{}, {"info": "rich"}, {"team_reward": True, "agent_id": True}, {"teammate_radius": 30.0}]
+    "kwargs",
+    [{}, {"info": "rich"}, {"team_reward": True, "agent_id": True}, {"teammate_radius": 30.0}, {"randomize": True}],
 )
 def test_sequential_matches_the_pettingzoo_env_copy_for_copy(kwargs):
     _compare(kwargs, steps=2 * K + 2)
@@ -58,6 +59,19 @@ def test_sequential_matches_the_pettingzoo_env_copy_for_copy(kwargs):
 
 def test_one_shot_matches_copy_for_copy():
     _compare({"agent_id": True}, steps=3, one_shot=True)
+    _compare({"randomize": True, "difficulty": "medium"}, steps=3, one_shot=True)
+
+
+def test_randomize_gives_each_copy_its_own_scenario_per_reset():
+    vec = FleetVectorEnv(3, n_waypoints=K, randomize=True, one_shot=True)
+    vec.reset(seed=4)
+    first = vec.scenarios
+    assert len({s.starts.tobytes() for s in first}) == 3  # three copies, three procedural scenarios
+    vec.step(np.zeros((3, vec.n_uav, 3 * K)))  # SameStep: every copy ended and drew a new one
+    assert all(a.starts.tobytes() != b.starts.tobytes() for a, b in zip(first, vec.scenarios, strict=True))
+    with pytest.raises(AttributeError, match="each copy plays its own scenario; use scenarios"):
+        _ = vec.scenario
+    assert FleetVectorEnv(2, n_waypoints=K).scenarios[0].name == "paper-three"
 
 
 def test_max_cycles_truncates_like_the_pettingzoo_env():
@@ -96,8 +110,6 @@ def test_disabled_autoreset_needs_a_masked_reset():
 def test_arguments_and_actions_are_checked():
     with pytest.raises(EnvConfigError, match="num_envs must be an int >= 1"):
         FleetVectorEnv(0)
-    with pytest.raises(EnvConfigError, match="randomize=True is not supported"):
-        FleetVectorEnv(2, randomize=True)
     with pytest.raises(EnvConfigError, match="autoreset_mode must be one of"):
         FleetVectorEnv(2, autoreset_mode="NextStep")
     with pytest.raises(TypeError, match="unexpected keyword argument 'colour'"):

@@ -1,7 +1,7 @@
 """``num_envs`` fleets stepped together: the batched form of the PettingZoo fleet env.
 
 :class:`FleetVectorEnv` is :class:`uavplan_env.envs.fleet.FleetParallelEnv` over ``num_envs``
-copies with ONE batched ``PathCost`` call per step (both are layers over
+copies with ONE batched ``PathCost`` call per step (``randomize=True``: one per copy; both are layers over
 :class:`uavplan_env.envs.fleet_core.FleetWorld`), in numpy. Copy ``i`` of ``FleetVectorEnv(N,
 **kw)`` gives, for the same actions, exactly the observations, rewards, flags and infos of a
 ``FleetParallelEnv(**kw)`` (``tests/test_env_fleet_vector.py``). The batched clients are layers
@@ -19,6 +19,7 @@ from gymnasium.utils import seeding
 
 from uavplan_env.envs import _common as C
 from uavplan_env.envs.config import EnvConfig, EnvConfigError, make_config
+from uavplan_env.envs.fleet_copies import FleetCopies
 from uavplan_env.envs.fleet_core import FleetWorld, check_max_cycles, check_one_shot
 
 __all__ = ["AUTORESET_MODES", "FleetVectorEnv"]
@@ -76,9 +77,12 @@ class FleetVectorEnv:
     ## Arguments
 
     ``num_envs`` >= 1, ``one_shot``, ``max_cycles`` (None or an int >= 1), ``autoreset_mode``
-    and the fields of :class:`uavplan_env.envs.config.EnvConfig` (``render_mode`` must be None;
-    ``randomize=True`` is refused: every copy shares one scenario, so one cost model and one
-    cost call serve them all).
+    and the fields of :class:`uavplan_env.envs.config.EnvConfig` (``render_mode`` must be None).
+    ``randomize=True``: each copy draws its own procedural scenario at every reset (autoreset
+    included) from its generator (:attr:`copy_generators`), so the copies no longer share one
+    cost model: each step makes one cost call PER COPY (:class:`uavplan_env.envs.fleet_copies.
+    FleetCopies`), as the single-UAV vector envs do; :attr:`scenarios` lists them (``scenario``
+    then raises).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"name": "multi_uav_vector_v0", "render_modes": [None]}
@@ -96,11 +100,6 @@ class FleetVectorEnv:
             raise EnvConfigError(f"num_envs must be an int >= 1, got {num_envs!r}")
         self.num_envs = n = int(num_envs)
         self.config = cfg = make_config(config, kwargs, type(self).__name__)
-        if cfg.randomize:
-            raise EnvConfigError(
-                "FleetVectorEnv: randomize=True is not supported (every copy shares one scenario "
-                "and its cost model); use uavplan_env.multi_uav_v0.parallel_env(randomize=True)"
-            )
         if cfg.render_mode is not None:
             raise EnvConfigError(f"FleetVectorEnv: render_mode must be None, got {cfg.render_mode!r}")
         if autoreset_mode not in AUTORESET_MODES:
@@ -111,7 +110,8 @@ class FleetVectorEnv:
         sc = C.resolve_scenario(
             cfg.scenario_or_default("fleet"), n_waypoints=cfg.n_waypoints, n_uav=None, what="scenario"
         )
-        self._world = world = FleetWorld(cfg, self.one_shot, n, sc)
+        # randomize: a scenario per copy, hence a world (cost model, cost call) per copy
+        self._world = world = (FleetCopies if cfg.randomize else FleetWorld)(cfg, self.one_shot, n, sc)
         self.n_uav = m = world.n_uav
         self.n_waypoints = world.n_waypoints
         self.episode_length = world.episode_length
@@ -137,8 +137,16 @@ class FleetVectorEnv:
 
     @property
     def scenario(self) -> Any:
-        """The ``Scenario`` every copy plays."""
+        """The ``Scenario`` every copy plays (with ``randomize=True`` there is none: see :attr:`scenarios`)."""
+        if isinstance(self._world, FleetCopies):
+            raise AttributeError("FleetVectorEnv(randomize=True): each copy plays its own scenario; use scenarios[i]")
         return self._world.scenario
+
+    @property
+    def scenarios(self) -> list[Any]:
+        """Each copy's ``Scenario`` (one shared object without ``randomize``)."""
+        w = self._world
+        return w.scenarios if isinstance(w, FleetCopies) else [w.scenario] * self.num_envs
 
     @property
     def np_random(self) -> np.random.Generator:
@@ -150,9 +158,9 @@ class FleetVectorEnv:
 
     @property
     def copy_generators(self) -> list[np.random.Generator]:
-        """The generators of the copies' fleet draws (``fleet_size``): ``reset(seed=s)`` seeds copy
-        ``i``'s with ``s + i``, so copy ``i`` draws the fleets of ``multi_uav_v0.parallel_env`` seeded
-        with ``s + i`` (Gymnasium's vector-env seeding)."""
+        """The generators of the copies' draws (``randomize`` scenarios, then ``fleet_size`` fleets):
+        ``reset(seed=s)`` seeds copy ``i``'s with ``s + i``, so copy ``i`` draws what
+        ``multi_uav_v0.parallel_env`` seeded with ``s + i`` draws (Gymnasium's vector-env seeding)."""
         if self._copy_rngs is None:
             self._copy_rngs = [seeding.np_random()[0] for _ in range(self.num_envs)]
         return self._copy_rngs
@@ -167,12 +175,25 @@ class FleetVectorEnv:
     def _reset_rows(self, rows: Any) -> None:
         """Reset copies ``rows`` (a slice or an index array): draw their fleets, put them at their starts."""
         w = self._world
-        if not w.sizer.enabled:
+        if isinstance(w, FleetCopies):  # randomize: each copy draws its scenario first, as the PettingZoo env
+            cfg, gens = self.config, self.copy_generators
+            for i in np.arange(self.num_envs)[rows]:
+
+                def rng(g: np.random.Generator = gens[int(i)]) -> np.random.Generator:
+                    return g
+
+                w.set_scenario(
+                    int(i), C.scenario_for_reset(None, True, rng, cfg.difficulty, self.n_waypoints, self.n_uav)
+                )
+        elif not w.sizer.enabled:
             w.reset(rows)
             self._obs[rows] = w.start_obs
             return
-        gens = self.copy_generators
-        w.reset(rows, w.sizer.draw([gens[i] for i in np.arange(self.num_envs)[rows]]))
+        active = None
+        if w.sizer.enabled:
+            gens = self.copy_generators
+            active = w.sizer.draw([gens[i] for i in np.arange(self.num_envs)[rows]])
+        w.reset(rows, active)
         self._obs[rows] = w.start_observations(rows)
 
     @property
@@ -199,7 +220,7 @@ class FleetVectorEnv:
         """Reset every copy (or only ``options["reset_mask"]``'s); returns ``(obs, infos)`` of all copies."""
         if seed is not None:
             self._np_random, _ = seeding.np_random(seed)
-            if self._world.sizer.enabled:
+            if self._world.sizer.enabled or self.config.randomize:
                 self._copy_rngs = [seeding.np_random(seed + i)[0] for i in range(self.num_envs)]
         mask = C.check_reset_options(options, RESET_OPTIONS).get("reset_mask")
         if mask is None:
