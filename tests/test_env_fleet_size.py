@@ -12,6 +12,8 @@ import itertools
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import uavplan_env as ue
 from uavplan_env import multi_uav_v0
@@ -66,6 +68,24 @@ def test_draws_are_uniform_over_sizes_and_subsets():
         assert len(got) == 3
         sd = np.sqrt(len(rows) * (1 / 3) * (2 / 3))
         assert max(abs(g - len(rows) / 3) for g in got) < 5 * sd, got
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(1, 8).flatmap(
+        lambda m: st.tuples(st.just(m), st.integers(1, m)).flatmap(
+            lambda t: st.tuples(st.just(t[0]), st.just(t[1]), st.integers(t[1], t[0]))
+        )
+    ),
+    st.lists(st.integers(0, 2**32 - 1), min_size=1, max_size=6),
+)
+def test_batched_draws_equal_one_copy_at_a_time_and_stay_in_range(mlh, seeds):
+    m, lo, hi = mlh
+    masks = draw_masks([np.random.default_rng(s) for s in seeds], lo, hi, m)
+    assert masks.shape == (len(seeds), m) and masks.dtype == np.bool_
+    assert ((masks.sum(axis=1) >= lo) & (masks.sum(axis=1) <= hi)).all()
+    for row, s in zip(masks, seeds, strict=True):  # each copy's draw depends on its own generator only
+        np.testing.assert_array_equal(row, draw_masks([np.random.default_rng(s)], lo, hi, m)[0])
 
 
 def test_one_draw_per_copy_and_nothing_drawn_when_nothing_varies():
