@@ -296,6 +296,10 @@ def test_torchrl_check_env_specs_passes_with_fleet_size(kwargs):
     assert (td["next", "uav", "reward"][..., 0][~td["next", "uav", "mask"]] == 0).all()
     assert (td["uav", "observation"][~mask] == 0).all()
     assert len({tuple(m) for m in itertools.chain.from_iterable(td["uav", "mask"].tolist())}) > 1
+    if kwargs.get("randomize"):
+        assert len(env.scenarios) == 4
+        with pytest.raises(ValueError, match="each copy plays its own scenario"):
+            _ = env.scenario
 
 
 def test_the_fleet_size_example_of_docs_envs_runs_as_written(tmp_path, monkeypatch):

@@ -145,8 +145,17 @@ class FleetTorchEnv(EnvBase):
 
     @property
     def scenario(self) -> Any:
-        """The ``Scenario`` every copy plays."""
+        """The ``Scenario`` every copy plays (``randomize=True``: none, see :attr:`scenarios`; a
+        ValueError, since TorchRL's ``EnvBase.__getattr__`` would turn an AttributeError into a bare
+        "no attribute")."""
+        if self.fleet.config.randomize:
+            raise ValueError("FleetTorchEnv(randomize=True): each copy plays its own scenario; use scenarios[i]")
         return self.fleet.scenario
+
+    @property
+    def scenarios(self) -> list[Any]:
+        """Each copy's ``Scenario`` (``FleetVectorEnv.scenarios``)."""
+        return self.fleet.scenarios
 
     def _out(self, obs: np.ndarray, extra: dict[str, torch.Tensor]) -> TensorDictBase:
         n = self.fleet.num_envs
