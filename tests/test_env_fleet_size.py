@@ -325,3 +325,22 @@ def test_benchmarl_vector_task_feeds_only_observations_and_the_other_forms_refus
         pz.get_env_fun(1, True, 0, "cpu")
     with pytest.raises(EnvConfigError, match="train_benchmarl: fleet_size is not supported"):
         train_benchmarl("mappo", frames=2_000, out=tmp_path, env_kwargs={"fleet_size": 2})
+
+
+@pytest.mark.parametrize("one_shot", [False, True])
+def test_one_batched_cost_call_per_step_carries_the_mask(one_shot):
+    vec = FleetVectorEnv(8, n_waypoints=K, fleet_size=(1, 3), one_shot=one_shot)
+    vec.reset(seed=0)
+    owner = vec._world if one_shot else vec._world.planner  # who holds the cost model it calls
+    real, calls = owner.cost, []
+
+    class Spy:
+        def __call__(self, wp, **kw):
+            calls.append((np.shape(wp), kw["active"].copy()))
+            return real(wp, **kw)
+
+    owner.cost = Spy()
+    mask = vec.mask
+    vec.step(np.zeros((8, M, *vec.action_shape)))
+    assert len(calls) == 1 and calls[0][0] == (8, M, K, 3)  # all 8 fleets in one call ...
+    np.testing.assert_array_equal(calls[0][1], mask)  # ... with each copy's fleet as the active mask
