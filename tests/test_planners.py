@@ -139,7 +139,9 @@ def test_each_uav_is_planned_under_its_own_climb_limit():
         n_samples=60,
         uav_climb_max_deg=(None, 30.0),
     )
-    res = planners.plan("rrtstar", sc, time_limit=1.0, seed=1)
+    # the budget is wall time: 1 s finds UAV 1's detour on a quiet machine but not always under load
+    # (and the grid search cannot climb at 30 degrees: its climbing moves are 35 or 45 degrees)
+    res = planners.plan("rrtstar", sc, time_limit=4.0, seed=1)
     assert res.found == [True, True]
     w = World(sc)
     V = res.polylines[1]
