@@ -91,7 +91,7 @@ def test_kernel_stages_match_the_reference_functions(name: str, kernels: Any) ->
     P, U = C.shape[:2]
     n = cs.n_samples
     span = float(np.ptp(pc.scenario.box, axis=1).max())
-    consts, pinv = kernels.terrain_tables(cs)
+    consts, pinv, bounds, frame, _ = kernels.kernel_tables(cs, kernels.BOUND_AFTER_SAMPLES)
 
     # arc_length_samples: control points -> samples
     S = cost.arc_length_samples(cs, C)
@@ -109,7 +109,7 @@ def test_kernel_stages_match_the_reference_functions(name: str, kernels: Any) ->
     seg = np.empty((P, U, n - 1))
     for p in range(P):
         for u in range(U):
-            got = kernels.sample_terms(S[p, u], cs, consts, pinv)
+            got = kernels.sample_terms(S[p, u], cs, consts, pinv, bounds, frame)
             want = (height, *terrain, *box)
             for g, w in zip(got, want, strict=True):
                 np.testing.assert_allclose(g, w[p, u], rtol=1e-10, atol=1e-12)

@@ -49,6 +49,39 @@ _PARALLEL_LOCK = threading.Lock()
 PEAK_CUTOFF = 36.0
 #: Populations with at least this many paths (pop * n_uav) use the multi-threaded kernel.
 PARALLEL_MIN_PATHS = 256
+#: ``(consts, pinv, bounds, frame, shortcuts)``: what the drivers read besides the CompiledScenario
+#: (:func:`kernel_tables`).
+Tables = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]
+
+
+@njit(cache=True, inline="always")
+def terrain_base(x: float, y: float, consts: np.ndarray, use_grid: bool, gz: np.ndarray, gext: np.ndarray) -> float:
+    """The terrain's baseline at ``(x, y)``: the bilinear height grid, or the analytic surface."""
+    if use_grid:
+        ny, nx = gz.shape
+        fx = (x - gext[0]) / (gext[1] - gext[0]) * (nx - 1)
+        fy = (y - gext[2]) / (gext[3] - gext[2]) * (ny - 1)
+        fx = min(max(fx, 0.0), nx - 1.0)
+        fy = min(max(fy, 0.0), ny - 1.0)
+        i = min(int(fx), nx - 2)
+        j = min(int(fy), ny - 2)
+        tx = fx - i
+        ty = fy - j
+        return (gz[j, i] * (1 - tx) + gz[j, i + 1] * tx) * (1 - ty) + (
+            gz[j + 1, i] * (1 - tx) + gz[j + 1, i + 1] * tx
+        ) * ty
+    # consts: a, b, c, d, e, f, g, cos(a), sin(a); sin(y + a) from sin y and cos y
+    r = math.sqrt(x * x + y * y)
+    sy = math.sin(y)
+    cy = math.cos(y)
+    return (
+        sy * consts[7]
+        + cy * consts[8]
+        + consts[1] * math.sin(x)
+        + consts[2] * math.cos(consts[3] * r)
+        + consts[4] * cy
+        + consts[5] * math.sin(consts[6] * r)
+    )
 
 
 @njit(cache=True, inline="always")
@@ -62,35 +95,12 @@ def terrain_h(
     gz: np.ndarray,
     gext: np.ndarray,
 ) -> float:
-    if use_grid:
-        ny, nx = gz.shape
-        fx = (x - gext[0]) / (gext[1] - gext[0]) * (nx - 1)
-        fy = (y - gext[2]) / (gext[3] - gext[2]) * (ny - 1)
-        fx = min(max(fx, 0.0), nx - 1.0)
-        fy = min(max(fy, 0.0), ny - 1.0)
-        i = min(int(fx), nx - 2)
-        j = min(int(fy), ny - 2)
-        tx = fx - i
-        ty = fy - j
-        z1 = (gz[j, i] * (1 - tx) + gz[j, i + 1] * tx) * (1 - ty) + (
-            gz[j + 1, i] * (1 - tx) + gz[j + 1, i + 1] * tx
-        ) * ty
-    else:
-        # consts: a, b, c, d, e, f, g, cos(a), sin(a); sin(y + a) from sin y and cos y
-        r = math.sqrt(x * x + y * y)
-        sy = math.sin(y)
-        cy = math.cos(y)
-        z1 = (
-            sy * consts[7]
-            + cy * consts[8]
-            + consts[1] * math.sin(x)
-            + consts[2] * math.cos(consts[3] * r)
-            + consts[4] * cy
-            + consts[5] * math.sin(consts[6] * r)
-        )
+    """The terrain height at ``(x, y)``: the baseline combined with the peaks (max or sum).
+    ``consts`` from :func:`terrain_tables` (``consts[9]``: a value the baseline never exceeds, so
+    that under ``max`` a peak sum at or above it is the height without evaluating the baseline)."""
     npk = peaks.shape[0]
     if npk == 0:
-        return z1
+        return terrain_base(x, y, consts, use_grid, gz, gext)
     z2 = 0.0
     for q in range(npk):  # peaks columns: x_i, y_i, h_i, 1/xs_i, 1/ys_i
         u = (x - peaks[q, 0]) * peaks[q, 3]
@@ -99,8 +109,24 @@ def terrain_h(
         if e < PEAK_CUTOFF:
             z2 += peaks[q, 2] * math.exp(-e)
     if combine_max:
+        if z2 >= consts[9]:  # the baseline is below: max(baseline, z2) is z2
+            return z2
+        z1 = terrain_base(x, y, consts, use_grid, gz, gext)
         return z1 if z1 > z2 else z2
-    return z1 + z2
+    return terrain_base(x, y, consts, use_grid, gz, gext) + z2
+
+
+@njit(cache=True, inline="always")
+def terrain_clear(x: float, y: float, top: float, bounds: np.ndarray, frame: np.ndarray) -> bool:
+    """True when the terrain at ``(x, y)`` is provably below ``top`` by the upper-bound table
+    ``bounds`` (ny, nx) over the cells of ``frame`` = (x0, y0, nx / width, ny / height) (see
+    :func:`terrain_bounds`); False outside the table or when the bound does not prove it."""
+    fx = (x - frame[0]) * frame[2]
+    fy = (y - frame[1]) * frame[3]
+    ny, nx = bounds.shape
+    if not (fx >= 0.0 and fx < nx and fy >= 0.0 and fy < ny):  # also False for NaN
+        return False
+    return top > bounds[int(fy), int(fx)]
 
 
 @njit(cache=True, inline="always")
@@ -269,10 +295,18 @@ def arc_length_samples(
 
 @njit(cache=True, inline="always")
 def sample_terms(
-    Su: np.ndarray, cs: CompiledScenario, consts: np.ndarray, pinv: np.ndarray
+    Su: np.ndarray,
+    cs: CompiledScenario,
+    consts: np.ndarray,
+    pinv: np.ndarray,
+    bounds: np.ndarray,
+    frame: np.ndarray,
 ) -> tuple[float, bool, float, bool, float]:
     """Per-sample quantities of one path's samples Su (n, 3): (variance of z, terrain violated,
-    terrain depth, map box violated, map box depth); ``consts``, ``pinv`` from ``terrain_tables``."""
+    terrain depth, map box violated, map box depth); ``consts``, ``pinv`` from ``terrain_tables``,
+    ``bounds``, ``frame`` from ``terrain_bounds``: a sample that the bound table proves to be more
+    than ``min_clearance`` above the ground adds nothing to the terrain terms, so its exact height
+    (the costly part: five sines and cosines, one exp per peak) is not computed."""
     n = Su.shape[0]
     box = cs.check_box
     min_clear = cs.min_clearance
@@ -286,10 +320,11 @@ def sample_terms(
         y = Su[k, 1]
         z = Su[k, 2]
         zsum += z
-        g = min_clear - (z - terrain_h(x, y, consts, pinv, cs.combine_max, cs.use_grid, cs.grid_z, cs.grid_extent))
-        if g > 0.0:
-            tbad = True
-            tgap += g
+        if not terrain_clear(x, y, z - min_clear, bounds, frame):
+            g = min_clear - (z - terrain_h(x, y, consts, pinv, cs.combine_max, cs.use_grid, cs.grid_z, cs.grid_extent))
+            if g > 0.0:
+                tbad = True
+                tgap += g
         o = box_out(x, y, z, box)
         if o > 0.0:
             obad = True
@@ -441,30 +476,59 @@ def clock_positions(
 
 
 @njit(cache=True, inline="always")
-def separation_terms(pos: np.ndarray, safe: float, act: np.ndarray, pv: np.ndarray, pd: np.ndarray) -> None:
+def separation_terms(
+    pos: np.ndarray, safe: float, act: np.ndarray, pv: np.ndarray, pd: np.ndarray, prefilter: bool = True
+) -> None:
     """Pair verdicts pv (U, U) and depths pd (U, U), upper triangle, of one fleet's clock positions
     pos (U, n, 3): the exact closest approach over each tick interval against ``safe``; a pair
-    with an inactive UAV (``act`` (U,) bool) is not written (it stays clear)."""
+    with an inactive UAV (``act`` (U,) bool) is not written (it stays clear).
+
+    Prefilter: a tick interval over which the pair's offset stays beyond ``lim`` on one axis
+    (both ends on the same side) is farther apart than ``safe`` throughout, so its exact test is
+    skipped; ``lim`` exceeds ``safe`` by 1e-9 of it plus 1e-10 of the largest coordinate of the
+    active UAVs, far above the rounding of the exact test, so a skipped interval is one the test
+    would pass (``prefilter=False``: every interval tested, for the bit-identity test)."""
     U, n = pos.shape[0], pos.shape[1]
     safe2 = safe * safe
+    big = 0.0
+    for u in range(U):
+        if act[u]:  # an inactive UAV's rows are not written
+            for j in range(n):
+                for a in range(3):
+                    big = max(big, abs(pos[u, j, a]))
+    lim = safe * (1.0 + 1e-9) + 1e-10 * big if prefilter else math.inf
     for i in range(U):
         for jj in range(i + 1, U):
             if not (act[i] and act[jj]):
                 continue
             bad = False
             dsum = 0.0
+            r0x = pos[i, 0, 0] - pos[jj, 0, 0]
+            r0y = pos[i, 0, 1] - pos[jj, 0, 1]
+            r0z = pos[i, 0, 2] - pos[jj, 0, 2]
             for j in range(n - 1):
-                r0x = pos[i, j, 0] - pos[jj, j, 0]
-                r0y = pos[i, j, 1] - pos[jj, j, 1]
-                r0z = pos[i, j, 2] - pos[jj, j, 2]
-                dx = pos[i, j + 1, 0] - pos[jj, j + 1, 0] - r0x
-                dy = pos[i, j + 1, 1] - pos[jj, j + 1, 1] - r0y
-                dz = pos[i, j + 1, 2] - pos[jj, j + 1, 2] - r0z
-                # closest approach of r0 + t d (t in [0, 1]) to the origin
-                d2 = seg_d2(-r0x, -r0y, -r0z, dx, dy, dz, dx * dx + dy * dy + dz * dz)
-                if d2 < safe2:
-                    bad = True
-                    dsum += safe - math.sqrt(d2)
+                r1x = pos[i, j + 1, 0] - pos[jj, j + 1, 0]
+                r1y = pos[i, j + 1, 1] - pos[jj, j + 1, 1]
+                r1z = pos[i, j + 1, 2] - pos[jj, j + 1, 2]
+                if not (
+                    (r0x > lim and r1x > lim)
+                    or (r0x < -lim and r1x < -lim)
+                    or (r0y > lim and r1y > lim)
+                    or (r0y < -lim and r1y < -lim)
+                    or (r0z > lim and r1z > lim)
+                    or (r0z < -lim and r1z < -lim)
+                ):
+                    dx = r1x - r0x
+                    dy = r1y - r0y
+                    dz = r1z - r0z
+                    # closest approach of r0 + t d (t in [0, 1]) to the origin
+                    d2 = seg_d2(-r0x, -r0y, -r0z, dx, dy, dz, dx * dx + dy * dy + dz * dz)
+                    if d2 < safe2:
+                        bad = True
+                        dsum += safe - math.sqrt(d2)
+                r0x = r1x
+                r0y = r1y
+                r0z = r1z
             pv[i, jj] = bad
             pd[i, jj] = dsum / (n - 1)
 
@@ -477,6 +541,9 @@ def _fleet_one(
     active: np.ndarray,
     consts: np.ndarray,
     pinv: np.ndarray,
+    bounds: np.ndarray,
+    frame: np.ndarray,
+    shortcuts: bool,
     scratch: np.ndarray,
     S: np.ndarray,
     length: np.ndarray,
@@ -499,7 +566,7 @@ def _fleet_one(
         arc_length_samples(C[p, u], cs.dense_first, cs.dense_weights, cs.dense_spans, scratch, Su)
         if not active[p, u]:
             continue
-        zvar, tbad, tdepth, obad, odepth = sample_terms(Su, cs, consts, pinv)
+        zvar, tbad, tdepth, obad, odepth = sample_terms(Su, cs, consts, pinv, bounds, frame)
         height[p, u] = zvar
         viol[p, u, TERRAIN] = tbad
         depth[p, u, TERRAIN] = tdepth
@@ -523,18 +590,32 @@ def _fleet_one(
         return
     pos = np.empty((U, n, 3))
     clock_positions(S[p], length[p], seg, cs.synchronous, cs.speed_ratio, active[p], pos)
-    separation_terms(pos, cs.safe_separation, active[p], pair_viol[p], pair_depth[p])
+    separation_terms(pos, cs.safe_separation, active[p], pair_viol[p], pair_depth[p], shortcuts)
+
+
+@njit(cache=True)
+def baseline_cap(cs: CompiledScenario) -> float:
+    """A value the terrain baseline never exceeds: the largest grid node, or ``1 + |b| + |c| + |e|
+    + |f|`` for the analytic surface (``|sin(y + a)| <= 1``), raised by 1e-9 of its size (far above
+    the rounding of either)."""
+    if cs.use_grid:
+        top = cs.grid_z.max()
+    else:
+        tc = cs.terrain_constants
+        top = 1.0 + abs(tc[1]) + abs(tc[2]) + abs(tc[4]) + abs(tc[5])
+    return top + 1e-9 * (1.0 + abs(top))
 
 
 @njit(cache=True)
 def terrain_tables(cs: CompiledScenario) -> tuple[np.ndarray, np.ndarray]:
-    """The terrain constants and peaks in the forms ``terrain_h`` reads: a..g, cos(a), sin(a);
-    peaks x, y, h, 1/xs, 1/ys (multiplications in the hot loop)."""
+    """The terrain constants and peaks in the forms ``terrain_h`` reads: a..g, cos(a), sin(a), the
+    baseline's cap (:func:`baseline_cap`); peaks x, y, h, 1/xs, 1/ys (multiplications in the hot loop)."""
     tc = cs.terrain_constants
-    consts = np.empty(9)
+    consts = np.empty(10)
     consts[:7] = tc
     consts[7] = math.cos(tc[0])
     consts[8] = math.sin(tc[0])
+    consts[9] = baseline_cap(cs)
     pinv = cs.peaks.copy()
     for q in range(pinv.shape[0]):
         pinv[q, 3] = 1.0 / pinv[q, 3]
@@ -542,11 +623,96 @@ def terrain_tables(cs: CompiledScenario) -> tuple[np.ndarray, np.ndarray]:
     return consts, pinv
 
 
+#: Cells per axis of the terrain upper-bound table (:func:`terrain_bounds`): 128 x 128 cells of 8 bytes
+#: (128 KiB, in L2 cache), built once per CompiledScenario in about 6 ms; 64 cells prove 2 % fewer
+#: samples clear (75 % instead of 77 % of the fleet env's samples on paper-three).
+BOUND_CELLS = 128
+#: A bound table that proves nothing (every lookup falls outside it).
+_NO_BOUNDS = (np.full((1, 1), np.inf), np.array([0.0, 0.0, 1.0, 1.0]))
+
+
+@njit(cache=True)
+def terrain_bounds(
+    cs: CompiledScenario, consts: np.ndarray, pinv: np.ndarray, cells: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """An upper bound of the terrain height (as ``terrain_h`` computes it) on each cell of a
+    ``cells x cells`` grid over the check box's x-y extent: ``(bounds (cells, cells) [j, i] for the
+    cell of y index j, x index i, frame (4,) = x0, y0, cells / width, cells / height)``, read by
+    :func:`terrain_clear`.
+
+    Per cell (widened by 1e-6 of its size, so that a point rounded into a neighbour cell is still
+    covered): the baseline's value at the centre plus its Lipschitz bound over the half-extents
+    ``|b| hx + (1 + |e|) hy + (|c d| + |f g|) sqrt(hx^2 + hy^2)``, capped by its largest value
+    ``1 + |b| + |c| + |e| + |f|`` (analytic), or the largest node of the grid cells the cell
+    touches (bilinear heights are convex combinations of their nodes); plus, per peak of positive
+    height, ``h exp(-e_min)`` with ``e_min`` the peak's exponent at the cell point nearest to it;
+    combined like the terrain (max or sum), plus a margin of 1e-9 of the largest possible height
+    (far above float rounding), so that ``top > bound`` proves ``height < top``."""
+    x0 = cs.check_box[0, 0]
+    x1 = cs.check_box[0, 1]
+    y0 = cs.check_box[1, 0]
+    y1 = cs.check_box[1, 1]
+    wx = (x1 - x0) / cells
+    wy = (y1 - y0) / cells
+    tc = cs.terrain_constants
+    gz = cs.grid_z
+    gext = cs.grid_extent
+    gny, gnx = gz.shape
+    if cs.use_grid:
+        base_max = np.abs(gz).max()
+    else:
+        base_max = 1.0 + abs(tc[1]) + abs(tc[2]) + abs(tc[4]) + abs(tc[5])
+    peak_sum = 0.0
+    for q in range(pinv.shape[0]):
+        peak_sum += abs(pinv[q, 2])
+    margin = 1e-9 * (1.0 + base_max + peak_sum)
+    lip_x = abs(tc[1])
+    lip_y = 1.0 + abs(tc[4])
+    lip_r = abs(tc[2] * tc[3]) + abs(tc[5] * tc[6])
+    bounds = np.empty((cells, cells))
+    for j in range(cells):
+        ya = y0 + j * wy - 1e-6 * wy
+        yb = y0 + (j + 1) * wy + 1e-6 * wy
+        for i in range(cells):
+            xa = x0 + i * wx - 1e-6 * wx
+            xb = x0 + (i + 1) * wx + 1e-6 * wx
+            if cs.use_grid:
+                fa = min(max((xa - gext[0]) / (gext[1] - gext[0]) * (gnx - 1), 0.0), gnx - 1.0)
+                fb = min(max((xb - gext[0]) / (gext[1] - gext[0]) * (gnx - 1), 0.0), gnx - 1.0)
+                ga = min(max((ya - gext[2]) / (gext[3] - gext[2]) * (gny - 1), 0.0), gny - 1.0)
+                gb = min(max((yb - gext[2]) / (gext[3] - gext[2]) * (gny - 1), 0.0), gny - 1.0)
+                ia = min(int(fa), gnx - 2)
+                ib = min(int(fb), gnx - 2) + 1
+                ja = min(int(ga), gny - 2)
+                jb = min(int(gb), gny - 2) + 1
+                b1 = gz[ja : jb + 1, ia : ib + 1].max()
+            else:
+                hx = 0.5 * (xb - xa)
+                hy = 0.5 * (yb - ya)
+                z1 = terrain_base(xa + hx, ya + hy, consts, False, gz, gext)
+                b1 = min(z1 + lip_x * hx + lip_y * hy + lip_r * math.sqrt(hx * hx + hy * hy), base_max)
+            z2 = 0.0
+            for q in range(pinv.shape[0]):
+                h = pinv[q, 2]
+                if h <= 0.0:  # a dip only lowers the terrain
+                    continue
+                px = pinv[q, 0]
+                py = pinv[q, 1]
+                u = max(xa - px, 0.0, px - xb) * abs(pinv[q, 3])
+                v = max(ya - py, 0.0, py - yb) * abs(pinv[q, 4])
+                z2 += h * math.exp(-(u * u + v * v))
+            b = (b1 if b1 > z2 else z2) if cs.combine_max else b1 + z2
+            bounds[j, i] = b + margin
+    frame = np.array([x0, y0, cells / (x1 - x0), cells / (y1 - y0)])
+    return bounds, frame
+
+
 @njit(cache=True)
 def fleet_serial(
     C: np.ndarray,
     cs: CompiledScenario,
     active: np.ndarray,
+    tables: Tables,
     S: np.ndarray,
     length: np.ndarray,
     height: np.ndarray,
@@ -558,7 +724,7 @@ def fleet_serial(
     max_climb: np.ndarray,
     max_turn: np.ndarray,
 ) -> None:
-    consts, pinv = terrain_tables(cs)
+    consts, pinv, bounds, frame, shortcuts = tables
     scratch = np.empty((4, cs.dense_first.shape[0]))
     for p in range(C.shape[0]):
         _fleet_one(
@@ -568,6 +734,9 @@ def fleet_serial(
             active,
             consts,
             pinv,
+            bounds,
+            frame,
+            shortcuts,
             scratch,
             S,
             length,
@@ -587,6 +756,7 @@ def fleet_parallel(
     C: np.ndarray,
     cs: CompiledScenario,
     active: np.ndarray,
+    tables: Tables,
     S: np.ndarray,
     length: np.ndarray,
     height: np.ndarray,
@@ -598,7 +768,7 @@ def fleet_parallel(
     max_climb: np.ndarray,
     max_turn: np.ndarray,
 ) -> None:
-    consts, pinv = terrain_tables(cs)
+    consts, pinv, bounds, frame, shortcuts = tables
     for p in prange(C.shape[0]):
         scratch = np.empty((4, cs.dense_first.shape[0]))  # per fleet: threads must not share it
         _fleet_one(
@@ -608,6 +778,9 @@ def fleet_parallel(
             active,
             consts,
             pinv,
+            bounds,
+            frame,
+            shortcuts,
             scratch,
             S,
             length,
@@ -660,10 +833,56 @@ def world_segments(
             flags[i, CLIMB] = dz * dz > tan2 * (dx * dx + dy * dy)
 
 
-def raw_numba(cs: CompiledScenario, C: np.ndarray, active: np.ndarray | None = None) -> tuple[RawTerms, np.ndarray]:
+#: The per-scenario tables of the kernel (terrain constants, peaks, bound table) by id of the
+#: CompiledScenario: ``[scenario, tables, samples scored so far]`` (each entry holds its scenario,
+#: so an id is not reused while cached).
+_TABLES: dict[int, list] = {}
+_TABLES_MAX = 32
+#: The bound table is built once a scenario has scored this many samples (about 4 times the
+#: terrain evaluations the table costs), so short-lived scenarios (``randomize=True`` envs: a new
+#: scenario per episode) never pay for it; until then every sample's height is computed.
+BOUND_AFTER_SAMPLES = 4 * BOUND_CELLS * BOUND_CELLS
+
+
+def kernel_tables(cs: CompiledScenario, n_samples: int = 0) -> Tables:
+    """``(consts, pinv, bounds, frame, shortcuts)`` of ``cs`` (:func:`terrain_tables`,
+    :func:`terrain_bounds`, shortcuts on) for a call scoring ``n_samples`` samples, cached (the last
+    ``_TABLES_MAX`` scenarios). Until the scenario has scored ``BOUND_AFTER_SAMPLES`` samples,
+    ``bounds`` proves nothing (every sample's height computed)."""
+    hit = _TABLES.get(id(cs))
+    if hit is None or hit[0] is not cs:
+        consts, pinv = terrain_tables(cs)
+        if len(_TABLES) >= _TABLES_MAX:
+            _TABLES.pop(next(iter(_TABLES)), None)
+        hit = _TABLES[id(cs)] = [cs, (consts, pinv, *_NO_BOUNDS, True), 0]
+    tables = hit[1]
+    if hit[2] < BOUND_AFTER_SAMPLES:
+        hit[2] += n_samples
+        if hit[2] >= BOUND_AFTER_SAMPLES:
+            consts, pinv = tables[0], tables[1]
+            tables = hit[1] = (consts, pinv, *terrain_bounds(cs, consts, pinv, BOUND_CELLS), True)
+    return tables
+
+
+def exact_tables(cs: CompiledScenario) -> Tables:
+    """The tables of ``cs`` with every shortcut off (a bound table that proves nothing, so every
+    sample's terrain height is computed; an infinite baseline cap, so the baseline always is; no
+    separation prefilter): the reference the shortcuts are tested against bit for bit
+    (tests/test_kernel_prefilters.py)."""
+    consts, pinv = kernel_tables(cs)[:2]
+    consts = consts.copy()
+    consts[9] = np.inf
+    return consts, pinv, *_NO_BOUNDS, False
+
+
+def raw_numba(
+    cs: CompiledScenario, C: np.ndarray, active: np.ndarray | None = None, prefilter: bool = True
+) -> tuple[RawTerms, np.ndarray]:
     """The raw per-UAV quantities (:class:`~uavplan_env.cost.raw.RawTerms`) and the arc-length samples
     of control points ``C`` (pop, n_uav, n_control, 3), from the fused numba kernel; ``active``
-    (pop, n_uav) bool or None (all): an inactive UAV's quantities are 0 and it is in no pair."""
+    (pop, n_uav) bool or None (all): an inactive UAV's quantities are 0 and it is in no pair.
+    ``prefilter=False`` turns the exact-by-proof shortcuts off (:func:`exact_tables`), for tests:
+    the results are bit-identical either way."""
     P, U = C.shape[:2]
     out = RawTerms.empty(P, U)
     S = np.empty((P, U, cs.n_samples, 3))
@@ -671,6 +890,7 @@ def raw_numba(cs: CompiledScenario, C: np.ndarray, active: np.ndarray | None = N
         np.ascontiguousarray(C),
         cs,
         np.ones((P, U), dtype=np.bool_) if active is None else np.ascontiguousarray(active, dtype=np.bool_),
+        kernel_tables(cs, P * U * cs.n_samples) if prefilter else exact_tables(cs),
         S,
         out.length,
         out.height,

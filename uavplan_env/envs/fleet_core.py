@@ -115,6 +115,7 @@ class FleetWorld:
         else:
             self.planner = SequentialPlanner(self.cost, self.problem, sc, self.B, self.config.move_scale)
         self.start_obs = self.observe(self.starts[None], np.zeros(1))[0]  # (M, D)
+        self.end_obs = self.observe(self.goals[None], np.ones(1))[0]  # (M, D): the one-shot step's
         self.reset()
 
     def reset(self, idx: Any = slice(None), active: np.ndarray | None = None) -> None:
@@ -144,7 +145,7 @@ class FleetWorld:
         others = pos[:, self.others].reshape(b * m, m - 1, 3)
         core = self.builder.build(
             flat,
-            np.broadcast_to(self.goals[None], (b, m, 3)).reshape(b * m, 3),
+            np.tile(self.goals, (b, 1)),
             np.repeat(np.asarray(frac, dtype=np.float64), m),
             others,
         ).reshape(b, m, -1)
@@ -191,9 +192,12 @@ class FleetWorld:
             reward = -np.asarray(res.per_uav_total, dtype=np.float64)
             self.step_index[idx] = 1
             step = np.ones(actions.shape[0], dtype=np.int64)
-            obs = self.observe(
-                np.broadcast_to(self.goals[None], (actions.shape[0], self.n_uav, 3)), np.ones(actions.shape[0]), active
-            )
+            b = actions.shape[0]
+            if active is None and self.n_uav > 1:  # every UAV at its goal: the same rows each step
+                obs = np.empty((b, *self.end_obs.shape), dtype=np.float32)
+                obs[:] = self.end_obs
+            else:  # the builder's path depends on the row count (one row: scalar), masks on the draw
+                obs = self.observe(np.broadcast_to(self.goals[None], (b, self.n_uav, 3)), np.ones(b), active)
         else:
             res, reward = self.planner.place(actions, idx, active)
             step = self.planner.step_index[idx].copy()
@@ -215,29 +219,30 @@ class FleetWorld:
         ``info="rich"`` also ``cost_terms`` (``{term: (b, M)}``), ``reason`` and ``uav_reason``
         (strings, ``(b, M)``).
         """
-        b, m = step.shape[0], self.n_uav
+        m = self.n_uav
         feasible = np.asarray(res.feasible, dtype=np.bool_)
-        fleet = np.broadcast_to
 
         def per_copy(v: Any) -> np.ndarray:
-            return fleet(np.asarray(v)[:, None], (b, m)).copy()
+            return np.repeat(np.asarray(v)[:, None], m, axis=1)
 
         out: dict[str, Any] = {"cost": np.asarray(res.per_uav_total, dtype=np.float64).copy()}
         for t in TERMS:
             out[TERM_KEYS[t]] = np.asarray(res.per_uav_terms[t], dtype=np.float64).copy()
-        reason = np.asarray(res.reason, dtype=str)
         uav_reason = np.asarray(res.per_uav_reason, dtype=str)
+        uav_code = reason_codes(uav_reason)
         out["feasible"] = per_copy(feasible)
-        out["reason_code"] = per_copy(reason_codes(reason))
+        # the fleet's violated categories are its UAVs' (separation is in both UAVs of a pair); a
+        # "non-finite" fleet has a "non-finite" UAV, which reason_codes refuses either way
+        out["reason_code"] = per_copy(np.bitwise_or.reduce(uav_code, axis=1))
         out["fleet_cost"] = per_copy(np.asarray(res.total, dtype=np.float64))
         out["uav_feasible"] = np.asarray(res.per_uav_feasible, dtype=np.bool_).copy()
-        out["uav_reason_code"] = reason_codes(uav_reason)
+        out["uav_reason_code"] = uav_code
         out["is_success"] = per_copy(feasible & done)
         out["step"] = per_copy(step)
         out["waypoints"] = np.asarray(flown, dtype=np.float64).copy()
         if self.config.rich_info:
             out["cost_terms"] = {t: out[TERM_KEYS[t]].copy() for t in TERMS}
-            out["reason"] = per_copy(reason)
+            out["reason"] = per_copy(np.asarray(res.reason, dtype=str))
             out["uav_reason"] = uav_reason.copy()
         return out
 
