@@ -19,7 +19,12 @@ the batched :class:`uavplan_env.FleetVectorEnv` (sequential and one-shot), its T
 :class:`uavplan_env.torchrl.FleetTorchEnv`, ``num_envs`` PettingZoo ``parallel_env`` copies in a
 Python loop (the way before the batched env), the raw batched ``PathCost`` on that many fleets
 (the ceiling: one cost call per step), and the named peer VMAS 1.5.2 ``navigation`` with 3 agents
-at ``--num-envs`` envs on one torch thread (target: batched fleet env >= VMAS). VMAS needs the old
+at ``--num-envs`` envs (target: batched fleet env >= VMAS). Both sides run on ``--threads``
+threads (default 1): ours through numba, torch and the BLAS pools (threadpoolctl), VMAS through
+``torch.set_num_threads``; with ``--threads`` > 1 the script also times the 1-thread row, so the
+two are printed side by side (the fleet kernel itself is serial below
+``uavplan_env._kernels.PARALLEL_MIN_PATHS`` paths, 256, so 64 fleets of 3 UAVs use one thread
+either way). VMAS needs the old
 ``gym`` package, so it runs in a separate venv, ``.venv-peers-vmas/`` (git-ignored), which this
 script creates on first use: ``python -m venv .venv-peers-vmas && .venv-peers-vmas/bin/pip install
 --no-deps vmas==1.5.2 gym==0.26.2 gym-notices==0.0.8 pyglet==1.5.27 cloudpickle six`` plus a
@@ -33,7 +38,7 @@ Both vector envs use ``autoreset_mode="SameStep"``, so every call scores ``num_e
 ``--rounds`` interleaved rounds of ``--seconds`` and its best round is reported, so background
 load on the machine hits all of them alike.
 
-    .venv/bin/python scripts/bench_env.py [--num-envs 64] [--seconds 1.0] [--rounds 3] [--no-vmas]
+    .venv/bin/python scripts/bench_env.py [--num-envs 64] [--seconds 1.0] [--rounds 3] [--threads 1] [--no-vmas]
 """
 
 from __future__ import annotations
@@ -47,7 +52,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium as gym
+import numba
 import numpy as np
+import threadpoolctl
 import torch
 
 import uavplan_env as ue
@@ -64,6 +71,7 @@ class Args:
     rounds: int = 3
     seed: int = 0
     fleet_scenario: str = "paper-three"
+    threads: int = 1
     no_vmas: bool = False
 
 
@@ -102,12 +110,19 @@ def vmas_python() -> Path:
     return py
 
 
-def vmas_rate(py: Path, args: Args) -> tuple[float, dict]:
-    """VMAS navigation env-steps/s (and versions) from one run of the peer script."""
-    cfg = {"num_envs": args.num_envs, "n_agents": 3, "seconds": args.seconds, "seed": args.seed}
+def vmas_rate(py: Path, args: Args, threads: int) -> tuple[float, dict]:
+    """VMAS navigation env-steps/s (and versions) from one run of the peer script on ``threads`` torch threads."""
+    cfg = {"num_envs": args.num_envs, "n_agents": 3, "seconds": args.seconds, "seed": args.seed, "threads": threads}
     proc = subprocess.run([str(py), str(VMAS_SCRIPT), json.dumps(cfg)], check=True, capture_output=True, text=True)
     out = json.loads(proc.stdout.strip().splitlines()[-1])
     return float(out["env_steps_per_s"]), out["versions"]
+
+
+def set_threads(k: int) -> None:
+    """Run our side on ``k`` threads: numba's pool, torch's intra-op pool and the BLAS/OpenMP pools."""
+    numba.set_num_threads(min(k, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
+    torch.set_num_threads(k)
+    threadpoolctl.threadpool_limits(k)
 
 
 def rate(fn, seconds: float) -> float:
@@ -124,6 +139,10 @@ def rate(fn, seconds: float) -> float:
 
 def main() -> None:
     args = parse()
+    if args.threads < 1:
+        print(f"error: --threads must be an int >= 1, got {args.threads}", file=sys.stderr)
+        sys.exit(2)
+    set_threads(1)
     n = args.num_envs
     rng = np.random.default_rng(args.seed)
     sc = ue.load_scenario(args.scenario)
@@ -240,14 +259,24 @@ def main() -> None:
         "FleetTorchEnv": torch_step,
         "parallel_env loop": pz_loop,
     }
+    counts = [1] if args.threads == 1 else [1, args.threads]
+    fleet_rows = ("FleetVectorEnv", "FleetTorchEnv")  # also timed at --threads when > 1
     best = dict.fromkeys(contenders, 0.0)
-    vmas_best, vmas_versions = 0.0, {}
+    many = {k: 0.0 for k in fleet_rows}
+    vmas_best = dict.fromkeys(counts, 0.0)
+    vmas_versions: dict = {}
     for _ in range(args.rounds):
-        for name, fn in contenders.items():
-            best[name] = max(best[name], rate(fn, args.seconds))
-        if py is not None:
-            r, vmas_versions = vmas_rate(py, args)
-            vmas_best = max(vmas_best, r)
+        for k in counts:
+            set_threads(k)
+            for name, fn in contenders.items():
+                if k == 1:
+                    best[name] = max(best[name], rate(fn, args.seconds))
+                elif name in fleet_rows:
+                    many[name] = max(many[name], rate(fn, args.seconds))
+            if py is not None:
+                r, vmas_versions = vmas_rate(py, args, k)
+                vmas_best[k] = max(vmas_best[k], r)
+    set_threads(1)
 
     paths = {
         k: v * n
@@ -297,12 +326,20 @@ def main() -> None:
     print(f"  FleetVectorEnv / parallel_env loop: {fvec_rate / paths['parallel_env loop']:>12.2f} x")
     print(f"  FleetVectorEnv / raw PathCost     : {fvec_rate / paths['fleet raw PathCost']:>12.1%}")
     if py is not None:
+        v1 = vmas_best[1]
         print(
             f"  VMAS {vmas_versions.get('vmas')} navigation, 3 agents, {n} envs (torch {vmas_versions.get('torch')},"
-            f" 1 thread): {vmas_best:,.0f}"
+            f" 1 thread): {v1:,.0f}"
         )
-        print(f"  FleetVectorEnv / VMAS             : {fvec_rate / vmas_best:>12.2f} x  (target >= 1)")
-        print(f"  FleetTorchEnv / VMAS              : {paths['FleetTorchEnv'] / vmas_best:>12.2f} x")
+        print(f"  FleetVectorEnv / VMAS, 1 thread   : {fvec_rate / v1:>12.2f} x  (target >= 1)")
+        print(f"  FleetTorchEnv / VMAS, 1 thread    : {paths['FleetTorchEnv'] / v1:>12.2f} x")
+        if args.threads > 1:
+            k, vk = args.threads, vmas_best[args.threads]
+            print(f"  at {k} threads (ours: numba, torch, BLAS; VMAS: torch):")
+            print(f"    FleetVectorEnv, sequential      : {many['FleetVectorEnv'] * n:>12,.0f}")
+            print(f"    FleetTorchEnv (TorchRL), seq.   : {many['FleetTorchEnv'] * n:>12,.0f}")
+            print(f"    VMAS navigation                 : {vk:>12,.0f}")
+            print(f"    FleetVectorEnv / VMAS, {k} threads: {many['FleetVectorEnv'] * n / vk:>11.2f} x")
 
 
 if __name__ == "__main__":

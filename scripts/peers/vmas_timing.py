@@ -3,9 +3,9 @@
 VMAS 1.5.2 imports the old ``gym`` package (``from gym import spaces``), which the project's
 environment does not carry; the peers venv holds vmas, gym 0.26.2, gym-notices and pyglet and
 borrows torch and numpy from the project's venv through a ``.pth`` file (one torch for both).
-Reads a JSON config from argv[1] (``num_envs``, ``n_agents``, ``seconds``, ``seed``) and prints one
-JSON object: ``{"versions": {...}, "env_steps_per_s": float}``, env-steps/s = ``num_envs`` times
-the ``step`` calls per second of ``vmas.make_env("navigation", ...)`` on one torch thread, with
+Reads a JSON config from argv[1] (``num_envs``, ``n_agents``, ``seconds``, ``seed``, ``threads``, default
+1) and prints one JSON object: ``{"versions": {...}, "env_steps_per_s": float}``, env-steps/s = ``num_envs``
+times the ``step`` calls per second of ``vmas.make_env("navigation", ...)`` on ``threads`` torch threads, with
 actions sampled once (``get_random_action``) so only the env is timed.
 """
 
@@ -21,7 +21,7 @@ import vmas
 
 def main() -> None:
     cfg = json.loads(sys.argv[1])
-    torch.set_num_threads(1)
+    torch.set_num_threads(int(cfg.get("threads", 1)))
     n = int(cfg["num_envs"])
     env = vmas.make_env("navigation", num_envs=n, device="cpu", continuous_actions=True,
                         n_agents=int(cfg["n_agents"]), seed=int(cfg["seed"]))
