@@ -1,0 +1,125 @@
+"""Where the time of one batched fleet step goes (the breakdown in docs/envs.md, "Speed").
+
+Steps ``FleetVectorEnv(--num-envs, scenario=--scenario)`` (sequential) with random moves, records
+the completed fleets its cost calls score, then times, each as the best of ``--rounds`` rounds of
+``--seconds`` of process CPU time (less sensitive to other jobs than wall time), per step of all
+copies:
+
+* the whole env step (``step_arrays``);
+* the ``PathCost`` call on the recorded fleets, and inside it the numba kernel alone
+  (``_kernels.raw_numba``, with its shortcuts and with ``prefilter=False``) and the assembly of
+  terms and verdicts (``PathCost.assemble``);
+* the env layer with the cost call replaced by a cached result, and inside it the observations
+  (``FleetWorld.observe``) and the infos (``FleetWorld.infos``);
+
+and the share of the recorded samples that the terrain bound table proves clear (their exact
+height is skipped). One thread (numba, torch and BLAS pools).
+
+    .venv/bin/python scripts/profile_fleet_step.py [--num-envs 64] [--scenario paper-three] [--rounds 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numba
+import numpy as np
+import threadpoolctl
+
+from uavplan_env import _kernels
+from uavplan_env.envs.fleet_vector import FleetVectorEnv
+
+
+def cpu_us(fn: Callable[[], Any], rounds: int, seconds: float) -> float:
+    """Best per-call process CPU time of ``fn`` over ``rounds`` rounds of about ``seconds``, microseconds."""
+    fn()
+    best = float("inf")
+    for _ in range(rounds):
+        calls, t0 = 0, time.process_time()
+        while True:
+            fn()
+            calls += 1
+            dt = time.process_time() - t0
+            if dt >= seconds:
+                break
+        best = min(best, dt / calls * 1e6)
+    return best
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--num-envs", type=int, default=64)
+    p.add_argument("--scenario", default="paper-three")
+    p.add_argument("--rounds", type=int, default=5)
+    p.add_argument("--seconds", type=float, default=0.3)
+    p.add_argument("--seed", type=int, default=0)
+    a = p.parse_args()
+    numba.set_num_threads(1)
+    threadpoolctl.threadpool_limits(1)
+    n = a.num_envs
+    env = FleetVectorEnv(n, scenario=a.scenario)
+    env.reset(seed=a.seed)
+    world = env._world
+    rng = np.random.default_rng(a.seed)
+    moves = rng.uniform(-1.0, 1.0, (n, env.n_uav, 3))
+    cost = world.cost
+    recorded: list[np.ndarray] = []
+    planner = world.planner
+    planner.cost = lambda wp: (recorded.append(np.array(wp)), cost(wp))[1]  # type: ignore[method-assign]
+    for _ in range(2 * env.n_waypoints):
+        env.step_arrays(moves)
+    planner.cost = cost  # type: ignore[method-assign]
+    C = [cost.control_points(w) for w in recorded]
+    state = {"i": 0}
+
+    def turn() -> int:
+        state["i"] = (state["i"] + 1) % len(recorded)
+        return state["i"]
+
+    cs = cost.compiled
+    raw, _ = _kernels.raw_numba(cs, C[0])
+    rows: dict[str, float] = {}
+    rows["env step (step_arrays)"] = cpu_us(lambda: env.step_arrays(moves), a.rounds, a.seconds)
+    rows["  PathCost call"] = cpu_us(lambda: cost(recorded[turn()]), a.rounds, a.seconds)
+    rows["    numba kernel (raw_numba)"] = cpu_us(lambda: _kernels.raw_numba(cs, C[turn()]), a.rounds, a.seconds)
+    rows["    kernel without its shortcuts"] = cpu_us(
+        lambda: _kernels.raw_numba(cs, C[turn()], prefilter=False), a.rounds, a.seconds
+    )
+    rows["    assembly (PathCost.assemble)"] = cpu_us(lambda: cost.assemble(raw), a.rounds, a.seconds)
+    res = cost(planner.waypoints)
+    planner.cost = lambda _wp: res  # type: ignore[method-assign]
+    rows["  env layer (cost cached)"] = cpu_us(lambda: env.step_arrays(moves), a.rounds, a.seconds)
+    planner.cost = cost  # type: ignore[method-assign]
+    pos = planner.position.copy()
+    rows["    observations (observe)"] = cpu_us(lambda: world.observe(pos, np.zeros(n)), a.rounds, a.seconds)
+    step, done = np.ones(n, dtype=np.int64), np.zeros(n, dtype=bool)
+    flown = planner.waypoints.copy()
+    rows["    infos (infos)"] = cpu_us(lambda: world.infos(res, step, flown, done), a.rounds, a.seconds)
+
+    S = cost(np.concatenate(recorded), return_samples=True).samples
+    assert S is not None
+    bounds, frame = _kernels.kernel_tables(cs, _kernels.BOUND_AFTER_SAMPLES)[2:4]
+    cells = bounds.shape[0]
+    i = ((S[..., 0] - frame[0]) * frame[2]).astype(np.int64)
+    j = ((S[..., 1] - frame[1]) * frame[3]).astype(np.int64)
+    inside = (i >= 0) & (i < cells) & (j >= 0) & (j < cells)
+    proven = inside & (S[..., 2] - cs.min_clearance > bounds[j.clip(0, cells - 1), i.clip(0, cells - 1)])
+    ground = cost.terrain_height(S[..., 0], S[..., 1])
+    print(
+        f"FleetVectorEnv({n}, scenario={a.scenario!r}), sequential, {env.n_uav} UAVs: process CPU time per step "
+        f"of {n} copies, best of {a.rounds} x {a.seconds:g} s"
+    )
+    for name, us in rows.items():
+        print(f"  {name:34s}: {us / 1e3:7.2f} ms")
+    print(
+        f"  samples proven clear by the terrain bound table: {proven.mean():.1%} "
+        f"(clear of min_clearance in fact: {(S[..., 2] - cs.min_clearance > ground).mean():.1%})"
+    )
+    print(f"  env-steps/s at that CPU time: {n / rows['env step (step_arrays)'] * 1e6:,.0f}")
+
+
+if __name__ == "__main__":
+    main()
