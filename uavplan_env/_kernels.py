@@ -15,7 +15,16 @@ the fused pass and tested against its twin (tests/test_cost_backends.py). It rea
 
 Two drivers share one per-fleet function: ``fleet_serial`` (small populations, e.g. an RL env
 scoring one fleet) and ``fleet_parallel`` (``prange`` over fleets, numba's fork-safe workqueue
-threading layer, calls serialised by a lock).
+threading layer, calls serialised by a lock). Both read the per-scenario tables of
+:func:`kernel_tables`, built once and cached.
+
+Shortcuts that skip work whose result is known without doing it (every output bit-identical with
+and without them: ``raw_numba(..., prefilter=False)``, tests/test_kernel_prefilters.py): the
+terrain bound table (:func:`terrain_bounds`: a sample provably more than ``min_clearance`` above
+the ground adds nothing to the terrain terms, so its height is not computed), the baseline cap
+(:func:`baseline_cap`: under ``combine = "max"`` a peak sum at or above it is the height) and the
+separation prefilter (:func:`separation_terms`: a tick interval over which a pair stays apart on
+one axis needs no closest-approach test).
 
 The one approximation: a Gaussian peak whose exponent exceeds ``PEAK_CUTOFF`` (= 36) is skipped,
 changing the terrain height by less than ``h * exp(-36)`` (about 2.3e-14 for h = 100, one ulp of 100).
