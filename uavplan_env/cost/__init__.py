@@ -10,42 +10,8 @@ Built on :mod:`uavplan_env.scenario` and :mod:`uavplan_env.world`; knows nothing
 
 from __future__ import annotations
 
-from uavplan_env.cost.path_cost import (
-    CATEGORIES,
-    CHUNK_PATHS,
-    TERMS,
-    CostResult,
-    PathCost,
-    RawTerms,
-    arc_length_samples,
-    clock_positions,
-    numba_available,
-    raw_from_samples,
-    raw_numpy,
-    sample_terms,
-    segment_terms,
-    separation_terms,
-    turn_terms,
-)
-from uavplan_env.cost.problem import DEFAULT_ENCODING, ENCODINGS, PlanningProblem
+from uavplan_env.cost import path_cost, problem
+from uavplan_env.cost.path_cost import *  # noqa: F403  (the public names: path_cost.__all__)
+from uavplan_env.cost.problem import *  # noqa: F403  (the public names: problem.__all__)
 
-__all__ = [
-    "CATEGORIES",
-    "CHUNK_PATHS",
-    "CostResult",
-    "DEFAULT_ENCODING",
-    "ENCODINGS",
-    "PathCost",
-    "PlanningProblem",
-    "RawTerms",
-    "TERMS",
-    "arc_length_samples",
-    "clock_positions",
-    "numba_available",
-    "raw_from_samples",
-    "raw_numpy",
-    "sample_terms",
-    "segment_terms",
-    "separation_terms",
-    "turn_terms",
-]
+__all__ = sorted({*path_cost.__all__, *problem.__all__})

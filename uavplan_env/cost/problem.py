@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from uavplan_env.cost import CostResult, PathCost
+from uavplan_env.cost.path_cost import CostResult, PathCost
 from uavplan_env.scenario import Scenario, load_scenario
 from uavplan_env.world import spline
 

@@ -6,30 +6,7 @@
 
 from __future__ import annotations
 
-from uavplan_env.render.static import (
-    GIF_FPS,
-    MAX_FRAMES,
-    Animation,
-    Renderer,
-    animate_fleet,
-    as_fleets,
-    fleet_positions,
-    render_rgb,
-    render_top,
-    save_png,
-    terrain_mesh,
-)
+from uavplan_env.render import static
+from uavplan_env.render.static import *  # noqa: F403  (the public names: static.__all__)
 
-__all__ = [
-    "Animation",
-    "GIF_FPS",
-    "MAX_FRAMES",
-    "Renderer",
-    "animate_fleet",
-    "as_fleets",
-    "fleet_positions",
-    "render_rgb",
-    "render_top",
-    "save_png",
-    "terrain_mesh",
-]
+__all__ = list(static.__all__)

@@ -10,34 +10,8 @@ Imports nothing outside this package but :mod:`uavplan_env.errors`.
 
 from __future__ import annotations
 
-from uavplan_env.scenario.spec import (
-    DEFAULTS,
-    HeightGrid,
-    Scenario,
-    ScenarioError,
-    list_scenarios,
-    load_scenario,
-    save_scenario,
-)
-from uavplan_env.scenario.terrain import (
-    Terrain,
-    baseline_height,
-    bilinear,
-    ground_height,
-    peaks_height,
-)
+from uavplan_env.scenario import spec, terrain
+from uavplan_env.scenario.spec import *  # noqa: F403  (the public names: spec.__all__)
+from uavplan_env.scenario.terrain import *  # noqa: F403  (the public names: terrain.__all__)
 
-__all__ = [
-    "DEFAULTS",
-    "HeightGrid",
-    "Scenario",
-    "ScenarioError",
-    "Terrain",
-    "baseline_height",
-    "bilinear",
-    "ground_height",
-    "list_scenarios",
-    "load_scenario",
-    "peaks_height",
-    "save_scenario",
-]
+__all__ = sorted({*spec.__all__, *terrain.__all__})

@@ -35,7 +35,7 @@ from uavplan_env.scenario.fields import (
 )
 
 if TYPE_CHECKING:  # the scenario builds its terrain; the terrain only reads its fields
-    from uavplan_env.scenario import Scenario
+    from uavplan_env.scenario.spec import Scenario
 
 __all__ = ["HeightGrid", "Terrain", "baseline_height", "bilinear", "ground_height", "peaks_height"]
 

@@ -10,26 +10,7 @@ Built on :mod:`uavplan_env.scenario`; knows nothing of costs or envs.
 
 from __future__ import annotations
 
-from uavplan_env.world.queries import (
-    Verdict,
-    World,
-    box_excess,
-    climb_excess,
-    nofly_d2,
-    radar_d2,
-    seg_point_d2,
-    terrain_gap,
-    turn_cos,
-)
+from uavplan_env.world import queries
+from uavplan_env.world.queries import *  # noqa: F403  (the public names: queries.__all__)
 
-__all__ = [
-    "Verdict",
-    "World",
-    "box_excess",
-    "climb_excess",
-    "nofly_d2",
-    "radar_d2",
-    "seg_point_d2",
-    "terrain_gap",
-    "turn_cos",
-]
+__all__ = list(queries.__all__)
