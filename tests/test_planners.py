@@ -139,9 +139,10 @@ def test_each_uav_is_planned_under_its_own_climb_limit():
         n_samples=60,
         uav_climb_max_deg=(None, 30.0),
     )
-    # the budget is wall time: 1 s finds UAV 1's detour on a quiet machine but not always under load
-    # (and the grid search cannot climb at 30 degrees: its climbing moves are 35 or 45 degrees)
-    res = planners.plan("rrtstar", sc, time_limit=4.0, seed=1)
+    # BIT*: RRT* misses UAV 1's climbing detour within 4 s for some of OMPL's random streams (which
+    # depend on the tests run before, OMPL takes one seed per process), BIT* found it in 1 s for
+    # every seed tried; the grid search cannot climb at 30 degrees (its moves climb 35 or 45)
+    res = planners.plan("bitstar", sc, time_limit=2.0, seed=1)
     assert res.found == [True, True]
     w = World(sc)
     V = res.polylines[1]
