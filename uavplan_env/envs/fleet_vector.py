@@ -173,26 +173,21 @@ class FleetVectorEnv:
         return np.ones((self.num_envs, self.n_uav), dtype=np.bool_) if active is None else active.copy()
 
     def _reset_rows(self, rows: Any) -> None:
-        """Reset copies ``rows`` (a slice or an index array): draw their fleets, put them at their starts."""
+        """Reset copies ``rows`` (a slice or an index array): draw their scenarios (``randomize``)
+        and fleets (``fleet_size``) from their generators, in the PettingZoo env's order, and put
+        them at their starts."""
         w = self._world
-        if isinstance(w, FleetCopies):  # randomize: each copy draws its scenario first, as the PettingZoo env
+        picked = np.arange(self.num_envs)[rows]
+        if isinstance(w, FleetCopies):
             cfg, gens = self.config, self.copy_generators
-            for i in np.arange(self.num_envs)[rows]:
+            for i in picked:
 
-                def rng(g: np.random.Generator = gens[int(i)]) -> np.random.Generator:
+                def rng(g: np.random.Generator = gens[i]) -> np.random.Generator:
                     return g
 
-                w.set_scenario(
-                    int(i), C.scenario_for_reset(None, True, rng, cfg.difficulty, self.n_waypoints, self.n_uav)
-                )
-        elif not w.sizer.enabled:
-            w.reset(rows)
-            self._obs[rows] = w.start_obs
-            return
-        active = None
-        if w.sizer.enabled:
-            gens = self.copy_generators
-            active = w.sizer.draw([gens[i] for i in np.arange(self.num_envs)[rows]])
+                sc = C.scenario_for_reset(None, True, rng, cfg.difficulty, self.n_waypoints, self.n_uav)
+                w.set_scenario(int(i), sc)
+        active = w.sizer.draw([self.copy_generators[i] for i in picked]) if w.sizer.enabled else None
         w.reset(rows, active)
         self._obs[rows] = w.start_observations(rows)
 
