@@ -419,9 +419,19 @@ def _cli_case(capsys, argv: list[str]) -> int:
     return code
 
 
+@pytest.fixture(scope="module")
+def warm_plan(tmp_path_factory):
+    """One valid tiny plan before the timed cases: the one-off costs of a process (matplotlib's
+    import and fonts, loading the numba kernels) are not a case's own time, which the bound guards."""
+    from baselines.cli import main
+
+    out = tmp_path_factory.mktemp("warm")
+    assert main(["plan", "--no-progress", "--quiet", "--iterations", "2", "--pop-size", "4", "--out", str(out)]) == 0
+
+
 @settings(max_examples=40, **SETTINGS)
 @given(data=st.data())
-def test_fuzz_plan_arguments(tmp_path_factory, capsys, data):
+def test_fuzz_plan_arguments(warm_plan, tmp_path_factory, capsys, data):
     tmp = tmp_path_factory.mktemp("plan")
     _cli_case(capsys, data.draw(plan_argv(tmp)))
 
@@ -436,7 +446,7 @@ def test_fuzz_other_commands(tmp_path_factory, capsys, data):
 @pytest.mark.slow
 @settings(max_examples=400, **SETTINGS)
 @given(data=st.data())
-def test_fuzz_plan_arguments_slow(tmp_path_factory, capsys, data):
+def test_fuzz_plan_arguments_slow(warm_plan, tmp_path_factory, capsys, data):
     tmp = tmp_path_factory.mktemp("plan")
     _cli_case(capsys, data.draw(plan_argv(tmp)))
 
