@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 # torch==2.13.0 is pinned in the `rl` extra: a plain `torch` would pull a multi-GB CUDA build.
-EXTRAS ?= rl,ray,dev,cma,nevergrad,viz,zoo,marl,ompl,bbob
+EXTRAS ?= rl,ray,dev,cma,nevergrad,viz,zoo,marl,ompl,bbob,geo,fly,moo,morl
 
 .PHONY: demo test test-slow lint venv bench-cost bench-optimizers bench-env figures clean
 
