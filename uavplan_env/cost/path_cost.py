@@ -177,8 +177,11 @@ class CostResult:
     ``reason`` (pop,) str ("" when feasible); ``per_uav_total`` (pop, n_uav);
     ``per_uav_terms`` name -> (pop, n_uav); ``per_uav_feasible`` (pop, n_uav);
     ``per_uav_reason`` (pop, n_uav); ``depth`` category -> (pop, n_uav) violation depth
-    (separation: the UAV's summed pair depths); ``samples`` (pop, n_uav, n_samples, 3) sampled
-    paths when asked for, else None.
+    (separation: the UAV's summed pair depths); ``violated`` category -> (pop, n_uav) bool, the
+    verdict's flags (a fleet is feasible iff none is set and its total is finite);
+    ``plain_terms`` name -> (pop,) the terms without their penalties (path, height, the turning
+    sum of J_curve; threat and collision are pure penalties, so 0): on a feasible fleet they equal
+    ``terms``; ``samples`` (pop, n_uav, n_samples, 3) sampled paths when asked for, else None.
 
     Flight diagnostics, per path (pop, n_uav): ``path_length`` (world units, = J_path per UAV),
     ``max_climb_deg`` (steepest flight-path angle of any sample interval, climb or dive, degrees in
@@ -199,6 +202,8 @@ class CostResult:
     max_turn_deg: np.ndarray
     depth: dict[str, np.ndarray] = field(default_factory=dict)
     samples: np.ndarray | None = None
+    violated: dict[str, np.ndarray] = field(default_factory=dict)
+    plain_terms: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __len__(self) -> int:
         return int(self.total.shape[0])
@@ -456,6 +461,8 @@ class PathCost:
         reason[(fleet_bits == 0) & ~feasible] = NON_FINITE
         depth_d = {c: depth[..., i] for i, c in enumerate(PATH_CATEGORIES)}
         depth_d[CATEGORIES[SEPARATION]] = sep_depth
+        plain = {"path": terms["path"], "height": terms["height"], "curve": raw.curve.sum(axis=1)}
+        plain.update({t: np.zeros_like(total) for t in TERMS if t not in plain})
         return CostResult(
             total=total,
             terms=terms,
@@ -470,6 +477,8 @@ class PathCost:
             max_turn_deg=np.degrees(raw.max_turn),
             depth=depth_d,
             samples=samples,
+            violated={c: flags[..., i] for i, c in enumerate(CATEGORIES)},
+            plain_terms=plain,
         )
 
     _assemble = assemble  # the former name, which tests/test_flight_model.py still calls

@@ -23,7 +23,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from uavplan_env.cost import objectives as mo
 from uavplan_env.cost.path_cost import CostResult, PathCost
+from uavplan_env.errors import ArgumentError
 from uavplan_env.scenario import Scenario, load_scenario
 from uavplan_env.world import spline
 
@@ -37,7 +39,14 @@ class PlanningProblem:
     """``PlanningProblem(sc, encoding="free")``: ``dim``, ``lower``/``upper`` (dim,),
     ``decode``/``encode``, ``objective(X) -> (pop,)`` (what the optimizers minimise:
     ``CostResult.total``), ``evaluate(X) -> CostResult``, ``straight_line() -> (n_uav,
-    n_waypoints, 3)``. ``encoding``: "free" | "corridor" (module docstring)."""
+    n_waypoints, 3)``. ``encoding``: "free" | "corridor" (module docstring).
+
+    Multi-objective view (:mod:`uavplan_env.cost.objectives`): ``objectives(X) -> (pop, k)`` in
+    the order ``objective_names`` (``objectives=`` a set name such as "default" or "paper", or a
+    list of names), ``constraints(X) -> (pop, m)`` violation depths per ``constraint_names``
+    (``G <= 0`` feasible, pymoo's convention), ``evaluate_objectives(X)`` both from one cost call,
+    ``objective_weights`` (k,) with ``weighted_sum(F) == total`` on feasible paths,
+    ``reference_point`` (k,) for the hypervolume; ``band``: the exposure band, world units."""
 
     def __init__(
         self,
@@ -45,6 +54,8 @@ class PlanningProblem:
         cost: PathCost | None = None,
         backend: str = "auto",
         encoding: str = DEFAULT_ENCODING,
+        objectives: str | tuple[str, ...] | list[str] | None = None,
+        band: float = mo.THREAT_BAND,
     ):
         if encoding not in ENCODINGS:
             raise ValueError(f"encoding: got {encoding!r}; allowed: " + " | ".join(repr(e) for e in ENCODINGS))
@@ -75,6 +86,13 @@ class PlanningProblem:
             hi = np.empty(self.var_shape)
             lo[..., 0], hi[..., 0] = self._offset_range(box)
             lo[..., 1], hi[..., 1] = box[2, 0], box[2, 1]
+        self.objective_names = mo.resolve_objectives(objectives, sc.n_uav)
+        self.constraint_names = mo.constraint_names(sc.n_uav)
+        if not (np.isfinite(band) and band > 0):
+            raise ArgumentError(f"band: got {band!r}; allowed: a finite number > 0 (world units)")
+        self.band = float(band)
+        self.objective_weights = mo.objective_weights(sc.weights, self.objective_names)
+        self.reference_point = mo.reference_point(self.cost, self.objective_names, self.band)
         self.dim = int(np.prod(self.var_shape))
         lo = np.broadcast_to(lo, self.var_shape).reshape(-1).copy()
         hi = np.broadcast_to(hi, self.var_shape).reshape(-1).copy()
@@ -137,6 +155,22 @@ class PlanningProblem:
         return self.evaluate(X).total
 
     __call__ = objective
+
+    def evaluate_objectives(self, X: ArrayLike) -> mo.Objectives:
+        """Objectives ``F`` (pop, k) and constraints ``G`` (pop, m) of ``X`` (pop, dim), one cost call."""
+        return mo.evaluate_objectives(self.cost, self.decode(X), self.objective_names, self.band)
+
+    def objectives(self, X: ArrayLike) -> np.ndarray:
+        """(pop, dim) -> (pop, k) objective vectors in ``objective_names`` order (all minimised)."""
+        return self.evaluate_objectives(X).F
+
+    def constraints(self, X: ArrayLike) -> np.ndarray:
+        """(pop, dim) -> (pop, m) violation depths in ``constraint_names`` order; ``<= 0`` is feasible."""
+        return self.evaluate_objectives(X).G
+
+    def weighted_sum(self, F: ArrayLike) -> np.ndarray:
+        """(pop, k) -> (pop,) the scalar cost's weighting of objective vectors: ``total`` of a feasible path."""
+        return mo.weighted_sum(np.asarray(F, dtype=np.float64), self.objective_weights, self.objective_names)
 
     def straight_line(self) -> np.ndarray:
         """(n_uav, n_waypoints, 3): waypoints on each start-goal segment at the spline's Greville
