@@ -238,6 +238,7 @@ def run(args) -> int:
     from baselines.progress import progress_bar
     from uavplan_env import TERMS, render
     from uavplan_env.cost.calibration import reference_paths
+    from uavplan_env.scenario import scenario_frame
 
     sc, problem = _prepare(args)
     say = (lambda *a, **k: None) if args.quiet else print
@@ -311,6 +312,7 @@ def run(args) -> int:
     final = problem.cost(W[None]) if planned is None else planned.cost  # a planner: its polyline, as flown
     result = {
         "scenario": sc.name,
+        **scenario_frame(sc),
         "algorithm": args.algorithm,
         "encoding": args.encoding,
         "seed": args.seed,

@@ -4,6 +4,7 @@ installed backend: same numbers everywhere, consistent columns, summaries and fi
 from __future__ import annotations
 
 import importlib.util
+import json
 import shutil
 from pathlib import Path
 
@@ -95,6 +96,8 @@ def test_planning_runners_serial_equals_process_and_costs_add_up(tmp_path, runne
     assert bench(*args, "--backend", "serial", "--out", str(tmp_path / "s")) == 0
     assert bench(*args, "--workers", "2", "--no-figures", "--out", str(tmp_path / "p")) == 0
     assert stable(tmp_path / "s") == stable(tmp_path / "p")
+    meta = json.loads((tmp_path / "s" / "bench.json").read_text())
+    assert meta["scenarios"] == {scenario: {"units": "unit"}}  # the header carries each scenario's units
     for alg in TWO.split(","):
         assert (tmp_path / "s" / f"paths_{scenario}_{alg}.png").stat().st_size > 10_000
     import uavplan_env as ue

@@ -20,6 +20,7 @@ import uavplan_env.errors as ue
         (ue.EnvConfigError, ue.UavplanEnvError, ValueError),
         (ue.UnknownArgumentError, ue.EnvConfigError, TypeError),
         (ue.NotResetError, ue.UavplanEnvError, RuntimeError),
+        (ue.MissingExtraError, ue.UavplanEnvError, ImportError),
         (oe.MissingLibraryError, oe.OptimizerError, ImportError),
         (be.BenchError, be.BaselinesError, ValueError),
         (be.ModelTrustError, be.BaselinesError, ValueError),

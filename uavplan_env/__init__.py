@@ -28,6 +28,7 @@ _LAZY: dict[str, str] = {
     "PlanningProblem": "uavplan_env.cost.problem",
     "random_scenario": "uavplan_env.world.procedural",
     "DEFAULTS": "uavplan_env.scenario",
+    "Georef": "uavplan_env.scenario",
     "HeightGrid": "uavplan_env.scenario",
     "Scenario": "uavplan_env.scenario",
     "ScenarioError": "uavplan_env.scenario",
@@ -35,6 +36,8 @@ _LAZY: dict[str, str] = {
     "load_scenario": "uavplan_env.scenario",
     "save_scenario": "uavplan_env.scenario",
     "Terrain": "uavplan_env.scenario.terrain",
+    "from_lonlat": "uavplan_env.scenario.geo",
+    "to_lonlat": "uavplan_env.scenario.geo",
     "World": "uavplan_env.world",
     "FleetVectorEnv": "uavplan_env.envs.fleet_vector",
 }

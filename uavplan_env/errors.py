@@ -13,6 +13,7 @@ class                  built-in base         raised for
 ``NotResetError``      ``RuntimeError``      ``step`` before ``reset``
 ``ArgumentError``      ``ValueError``        any other bad argument value of a public function
 ``ArgumentTypeError``  ``TypeError``         any other argument of the wrong type
+``MissingExtraError``  ``ImportError``       a feature whose optional dependency (an extra) is not installed
 =====================  ====================  =================================================
 """
 
@@ -22,6 +23,7 @@ __all__ = [
     "ArgumentError",
     "ArgumentTypeError",
     "EnvConfigError",
+    "MissingExtraError",
     "NotResetError",
     "ScenarioError",
     "UavplanEnvError",
@@ -55,3 +57,7 @@ class UnknownArgumentError(EnvConfigError, TypeError):
 
 class NotResetError(UavplanEnvError, RuntimeError):
     """``step`` (or a read of the episode state) before the first ``reset``."""
+
+
+class MissingExtraError(UavplanEnvError, ImportError):
+    """A feature whose optional dependency is not installed; the message names the extra to install."""

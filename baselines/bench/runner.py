@@ -132,6 +132,19 @@ def default_out(args: Any) -> str:
     return f"{base}-{suffix}"
 
 
+def scenario_frames(specs: list[RunSpec]) -> dict[str, dict[str, Any]]:
+    """task -> ``{"units": ..., "georef": ...}`` of every run's scenario (``options["scenario"]``)."""
+    import uavplan_env as ue
+    from uavplan_env.scenario import scenario_frame
+
+    frames: dict[str, dict[str, Any]] = {}
+    for s in specs:
+        where = s.options.get("scenario")
+        if isinstance(where, str) and s.task not in frames:
+            frames[s.task] = scenario_frame(ue.load_scenario(where))
+    return frames
+
+
 def run_benchmark(args: Any) -> int:
     """Execute ``uavplan bench NAME`` (see the module docstring); returns the exit status."""
     name = args.bench_name
@@ -148,6 +161,9 @@ def run_benchmark(args: Any) -> int:
             "argv": list(sys.argv),
             "code": code_version(),
         }
+        frames = scenario_frames(plan.specs)
+        if frames:  # the units (and georeference) of each scenario the sweep plans on
+            meta["scenarios"] = frames
         out = Path(args.out)
         Store.check(out, meta, args.resume)  # before the lock creates --out: a refused --out stays untouched
         columns = COMMON_COLUMNS + [c for c in plan.extra_columns if c not in COMMON_COLUMNS]

@@ -69,11 +69,12 @@ LIMITS: dict[str, int] = {
 #: ``terrain.a`` .. ``terrain.g`` are the entries of ``terrain_constants``; ``terrain.grid`` and
 #: ``terrain.grid_extent`` together make ``height_grid``; ``uav`` is an array of tables, each holding
 #: one row of every field it names: ``start`` and ``goal`` (required) and the UAV's own settings
-#: (optional, :data:`UAV_SETTINGS`). ``name`` and ``description`` are top-level keys.
+#: (optional, :data:`UAV_SETTINGS`). ``name`` and ``description`` are top-level keys. ``map.units`` and
+#: ``map.georef`` (a sub-table ``[map.georef]`` with ``crs`` and ``origin``) are optional, x, y, z required.
 TERRAIN_KEYS = ("a", "b", "c", "d", "e", "f", "g")
 TOP_LEVEL = ("name", "description")
 SCHEMA: dict[str, dict[str, str]] = {
-    "map": {"x": "x_range", "y": "y_range", "z": "z_range"},
+    "map": {"x": "x_range", "y": "y_range", "z": "z_range", "units": "units", "georef": "georef"},
     "terrain": {
         **dict.fromkeys(TERRAIN_KEYS, "terrain_constants"),
         "combine": "terrain_combine",
@@ -109,7 +110,7 @@ UAV_SETTINGS: dict[str, str] = {k: k for k in SCHEMA["uav"] if k not in ("start"
 #: The valid range of each fleet-wide setting a UAV may override, (low, high), low excluded: written
 #: once for the [fleet]/[path] value and every [[uav]] value.
 SETTING_RANGES: dict[str, tuple[float, float]] = {
-    "speed": (0.0, MAX_ABS),  # world units per time unit
+    "speed": (0.0, MAX_ABS),  # world units per time unit (m/s in a metric scenario)
     "theta_max_deg": (0.0, 180.0),  # degrees
     "climb_max_deg": (0.0, 90.0),  # degrees; 90: no climb limit
 }

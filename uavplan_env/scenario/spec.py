@@ -5,7 +5,10 @@ baseline plus Gaussian peaks, or a user height grid), the threats (radar hemisph
 cylinders), the fleet (one start and one goal per UAV) and the cost settings (weights, turn
 limit, clearance, waypoint and sample counts, speed, separation, penalties).
 
-Coordinates are unitless (errata E5): the paper's "100 km" map is the box [0, 100]^3.
+Coordinates are unitless by default (``[map] units = "unit"``, errata E5): the paper's "100 km" map
+is the box [0, 100]^3. With ``units = "m"`` they are metres (speeds m/s, clearance and separation
+metres) and ``[map.georef]`` may place the box on the earth (:mod:`uavplan_env.scenario.geo`:
+``crs``, ``origin``; world z is then metres above mean sea level).
 
 Array-valued fields are stored as read-only float64 arrays:
 
@@ -23,7 +26,8 @@ TOML layout (every key but ``map`` and ``[[uav]]`` is optional; defaults in :dat
 
     name = "paper-single"
     description = "..."
-    [map]      x = [0, 100]   y = [0, 100]   z = [0, 100]
+    [map]      x = [0, 100]   y = [0, 100]   z = [0, 100]   units = "unit"      # or "m"
+    [map.georef]  crs = "EPSG:32616"   origin = [easting, northing]          # optional, metres only
     [terrain]  a = 1.0 ... g = 1.0   combine = "max"   peaks = [[x, y, h, xs, ys], ...]
                grid = "heights.npy"   grid_extent = [x0, x1, y0, y1]      # optional user grid
     [threats]  radars = [[x, y, R], ...]   nofly = [[x, y, R, H], ...]
@@ -78,10 +82,12 @@ from uavplan_env.scenario.fields import as_table as _as_table
 from uavplan_env.scenario.fields import field_error as _err
 from uavplan_env.scenario.fields import is_sequence as _is_sequence
 from uavplan_env.scenario.fields import shorten as _short
+from uavplan_env.scenario.geo import UNITS, Georef, metric_penalty
 from uavplan_env.scenario.terrain import HeightGrid, Terrain
 
 __all__ = [
     "DEFAULTS",
+    "Georef",
     "HeightGrid",
     "Scenario",
     "ScenarioError",
@@ -161,6 +167,9 @@ class Scenario:
     x_range: tuple[float, float] = (0.0, 100.0)
     y_range: tuple[float, float] = (0.0, 100.0)
     z_range: tuple[float, float] = (0.0, 100.0)
+    # "unit" (the paper's unitless box) or "m" (metres, m/s); the georeference of a metric scenario
+    units: str = "unit"
+    georef: Georef | None = None
     terrain_constants: tuple[float, ...] = DEFAULTS["terrain_constants"]
     terrain_combine: str = DEFAULTS["terrain_combine"]
     peaks: np.ndarray = field(default_factory=lambda: np.zeros((0, 5)))
@@ -197,6 +206,16 @@ class Scenario:
                 raise _err(nm, f"{len(text)} characters", allowed)
         for nm in ("x_range", "y_range", "z_range"):
             s(self, nm, _as_range(nm, getattr(self, nm)))
+        s(self, "units", _as_choice("units", self.units, UNITS))
+        if self.georef is not None:
+            if not isinstance(self.georef, Georef):
+                raise _err(
+                    "georef",
+                    f"expected a Georef or None, got {type(self.georef).__name__}",
+                    "Georef(crs, origin) or None",
+                )
+            if self.units != "m":
+                raise _err("georef", f"a georeference needs map.units = 'm', got {self.units!r}", "units = 'm'")
         for nm, (ncol, cols) in _ARRAY_FIELDS.items():
             s(self, nm, _as_table(nm, getattr(self, nm), ncol, cols))
         tc = self.terrain_constants
@@ -241,6 +260,16 @@ class Scenario:
         # bounded so that penalty + slope * depth stays finite for any depth a loaded world allows
         s(self, "penalty", _as_float("penalty", self.penalty, 0.0, MAX_PENALTY, lo_open=True))
         s(self, "penalty_slope", _as_float("penalty_slope", self.penalty_slope, 0.0, MAX_PENALTY))
+        if self.units == "m" and self.penalty_mode == "finite":
+            # 1e4 is above every feasible cost of a 100-unit map; metres need it scaled (geo.metric_penalty)
+            floor, slope = metric_penalty(self.box)
+            if self.penalty < floor:
+                raise _err(
+                    "penalty",
+                    f"{self.penalty:g} is not above the feasible costs of a map {np.ptp(self.box, axis=1).max():g} m across",
+                    f">= {floor:g} in metres (1e4 * (largest span / 100 m)**2, above every feasible cost; "
+                    f"with slope = {slope:g}: uavplan_env.scenario.geo.metric_penalty)",
+                )
         self._validate_fleet()
         self._validate_uav_settings()
 
@@ -447,6 +476,9 @@ class Scenario:
             for key, name in entries.items():
                 if name == "terrain_constants":
                     sub[key] = self.terrain_constants[TERRAIN_KEYS.index(key)]
+                elif name == "georef":
+                    if self.georef is not None:
+                        sub[key] = self.georef.to_toml()
                 elif name == "height_grid":
                     if self.height_grid is not None:
                         sub[key] = (
@@ -501,7 +533,7 @@ def scenario_from_dict(doc: dict[str, Any], base_dir: Path | None = None) -> Sce
         if bad:
             raise ScenarioError(f"{table}: unknown key(s) {_short(bad, 200)}; allowed: {sorted(keys)}")
         if table == "map":
-            missing = sorted(set(keys) - set(sub))
+            missing = sorted({"x", "y", "z"} - set(sub))
             if missing:
                 raise ScenarioError(f"map: missing key(s) {missing}; allowed: x, y, z as [min, max]")
         for k, v in sub.items():
@@ -510,6 +542,8 @@ def scenario_from_dict(doc: dict[str, Any], base_dir: Path | None = None) -> Sce
                 terrain_consts[TERRAIN_KEYS.index(k)] = v
             elif target == "height_grid":  # grid and grid_extent: built below, together
                 grid, extent = (v, extent) if k == "grid" else (grid, v)
+            elif target == "georef":
+                kw[target] = Georef.from_toml(v)
             else:
                 kw[target] = v
     kw["terrain_constants"] = tuple(terrain_consts)
