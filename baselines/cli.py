@@ -9,7 +9,9 @@ Bad user input never ends in a traceback: every argument is checked before any w
 ``--out`` a directory that is writable or can be created), and a mistake is one line on stderr,
 ``uavplan COMMAND: error: <argument>: <what is allowed>``, with exit code 2. A command's ``run``
 reports a later finding by raising ``SystemExit("uavplan COMMAND: ...")``; :func:`main` prints
-it as that one line and raises :class:`UsageExit` (status 2, ``str()`` the message).
+it as that one line and raises :class:`UsageExit` (status 2, ``str()`` the message). A command
+that needs an optional extra which is not installed raises :class:`baselines.errors.MissingExtra`
+(:func:`baselines.extras.require`), printed the same way: one line naming the extra.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import os
 import sys
 
 from baselines.cliargs import describe, out_dir_problem
+from baselines.errors import MissingExtra
 
 # command -> module providing add_parser(subparsers) and run(args) -> int
 COMMANDS = {
@@ -100,6 +103,10 @@ def main(argv: list[str] | None = None) -> int:
         status = int(args.func(args) or 0)
         sys.stdout.flush()  # here, not at exit: a closed pipe is then caught below
         return status
+    except MissingExtra as exc:  # a library of an optional extra: one line naming the extra
+        message = f"{prog}: error: {exc}"
+        print(message, file=sys.stderr)
+        raise UsageExit(message) from None
     except SystemExit as exc:
         if isinstance(exc.code, str):  # a command's own one-line report of a user mistake
             print(exc.code, file=sys.stderr)

@@ -74,7 +74,15 @@ def nonnegative_int(text: str) -> int:
 
 
 def torch_device(text: str) -> str:
-    """argparse type: a torch device name (``cpu``, ``cuda``, ``cuda:1``, ``mps``); torch is imported here."""
+    """argparse type: a torch device name (``cpu``, ``cuda``, ``cuda:1``, ``mps``); torch is imported here.
+
+    Without torch the name is passed on unchecked: the command then says which extra it needs
+    (:func:`baselines.extras.require`) instead of this argument failing.
+    """
+    from baselines.extras import installed
+
+    if not installed("torch"):
+        return text
     import torch
 
     try:

@@ -9,12 +9,13 @@ class                built-in base     raised for
 ``BenchError``       ``ValueError``    a bad benchmark argument or ``--out`` state
 ``ModelTrustError``  ``ValueError``    a model folder that would need unpickling, untrusted
 ``BudgetExceeded``   ``RuntimeError``  an env step past the arena's evaluation budget
+``MissingExtra``     ``ImportError``   a command needs an optional extra that is not installed
 ===================  ================  ===================================================
 """
 
 from __future__ import annotations
 
-__all__ = ["BaselinesError", "BenchError", "BudgetExceeded", "ModelTrustError"]
+__all__ = ["BaselinesError", "BenchError", "BudgetExceeded", "MissingExtra", "ModelTrustError"]
 
 
 class BaselinesError(Exception):
@@ -31,3 +32,8 @@ class ModelTrustError(BaselinesError, ValueError):
 
 class BudgetExceeded(BaselinesError, RuntimeError):
     """Raised when an env step would take the ledger past its budget."""
+
+
+class MissingExtra(BaselinesError, ImportError):
+    """A command or agent needs an optional library that is not installed; the message names the
+    extra of ``uavplan`` that installs it (:mod:`baselines.extras`)."""

@@ -213,7 +213,13 @@ def _prepare(args):
             raise _usage(f"argument --{PRM_OBJECTIVE_ERROR}")
     elif args.algorithm != "straight":
         import optimizers
+        from optimizers.registry import OPTIONAL
 
+        if args.algorithm in OPTIONAL and args.algorithm not in optimizers.available():
+            try:
+                optimizers.get(args.algorithm)
+            except optimizers.MissingLibraryError as exc:  # the adapter's library: name the extra
+                raise _usage(f"argument --algorithm: {exc}") from None
         if args.algorithm not in optimizers.available():
             raise _usage(
                 f"argument --algorithm: {args.algorithm!r} is unknown; allowed: "

@@ -35,6 +35,16 @@ class Plan:
     extra_columns: list[str] = field(default_factory=list)
 
 
+def _optional_hint(name: str) -> str:
+    """For an optimizer adapter whose library is missing (``pycma``, ``ngopt``): the extra that installs it."""
+    from optimizers.registry import OPTIONAL
+
+    if name.lower() not in OPTIONAL:
+        return ""
+    _, lib, extra = OPTIONAL[name.lower()]
+    return f" ({name.lower()} needs the {extra!r} extra: pip install 'uavplan[{extra}]')"
+
+
 def parse_names(
     text: str | None, allowed: list[str], what: str, default: list[str], canonical: Any = None
 ) -> list[str]:
@@ -54,7 +64,7 @@ def parse_names(
         if name is None and canonical is not None:
             name = canonical(raw)
         if name is None:
-            raise BenchError(f"unknown {what} {raw!r}; valid: {', '.join(allowed)}")
+            raise BenchError(f"unknown {what} {raw!r}; valid: {', '.join(allowed)}{_optional_hint(raw)}")
         if name not in names:
             names.append(name)
     if not names:

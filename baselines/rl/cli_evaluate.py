@@ -2,6 +2,11 @@
 
     uavplan evaluate --model out/ppo --episodes 20 --seed 10000
 
+Flies the stable-baselines3 models ``uavplan train --algo ppo|sac|td3`` saves. A ``mappo`` or
+``ippo`` run (BenchMARL) already holds its greedy fleet flight, re-scored, in ``run.json``
+(``policy_cost``, ``policy_feasible``) and ``policy_waypoints.npy``; an ``rllib-ppo`` run its
+learning curve (``progress.csv``); ``--model`` on such a folder says so in one line.
+
 Every flown path is re-scored with ``uavplan_env.PathCost``; ``gap`` = return + cost (0 up to
 rounding). Writes ``episodes.csv`` and ``episodes.json`` (waypoints and cost terms) into ``--out``
 (default ``<model>/eval``). Nothing in the model folder is unpickled unless ``--trust-model``
@@ -26,7 +31,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         description=describe(__doc__),
         formatter_class=HelpFormatter,
     )
-    p.add_argument("--model", required=True, help="the --out folder of `uavplan train` (model.zip + run.json)")
+    p.add_argument(
+        "--model",
+        required=True,
+        help="the --out folder of `uavplan train --algo ppo|sac|td3` (model.zip + run.json); mappo, ippo and "
+        "rllib-ppo runs are not flown here (their run.json holds the re-scored greedy flight or the curve)",
+    )
     p.add_argument("--episodes", type=positive_int, default=10, help="episodes to fly")
     p.add_argument("--seed", type=int, default=10_000, help="episode i resets with seed + i")
     p.add_argument("--env", default=None, help="env id (default: the training env)")
@@ -49,6 +59,9 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
+    from baselines.extras import require
+
+    require("uavplan evaluate", "torch", "stable_baselines3")
     from baselines.rl.cli_train import parse_pairs
     from baselines.rl.evaluate import evaluate_folder, write_episodes
 

@@ -28,6 +28,13 @@ MULTI_AGENT = {
     "ippo": ("baselines.rl.benchmarl_fleet", "marl"),
     "rllib-ppo": ("baselines.rl.rllib_fleet", "ray"),
 }
+#: algorithm -> the libraries it imports (their extras: baselines.extras.EXTRA_OF), checked before any work
+NEEDS = {
+    **{a: ("torch", "stable_baselines3") for a in SB3_ALGOS},
+    "mappo": ("torchrl", "tensordict", "benchmarl", "torch"),
+    "ippo": ("torchrl", "tensordict", "benchmarl", "torch"),
+    "rllib-ppo": ("ray", "torch"),
+}
 
 
 def parse_pairs(items: list[str] | None, flag: str) -> dict[str, Any]:
@@ -103,6 +110,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
+    from baselines.extras import require
+
+    require(f"--algo {args.algo}", *NEEDS[args.algo])
     overrides = parse_pairs(args.hyperparams, "--hyperparams")
     env_kwargs = parse_pairs(args.env_kwargs, "--env-kwargs")
     if args.algo in MULTI_AGENT:
@@ -110,6 +120,10 @@ def run(args: argparse.Namespace) -> int:
     from baselines.rl.train import train
 
     args.env = args.env or DEFAULT_ENV
+    from uavplan_env.registration import FLEET
+
+    if args.env in FLEET.ids:  # one shared SB3 policy through SuperSuit
+        require(f"--algo {args.algo} on a fleet id", "supersuit")
     try:
         result = train(
             args.algo,

@@ -93,6 +93,27 @@ def _read_capped(path: Path, cap: int, what: str) -> bytes:
     return path.read_bytes()
 
 
+#: algorithms ``uavplan train`` saves that ``uavplan evaluate`` does not fly, and what to read instead
+NOT_EVALUATED: dict[str, str] = {
+    algo: f"a {algo} run ({lib}): uavplan evaluate flies the stable-baselines3 models (ppo, sac, td3) only; {instead}"
+    for algo, lib, instead in (
+        (
+            "mappo",
+            "BenchMARL",
+            "its greedy fleet flight is already re-scored in run.json (policy_cost, policy_feasible) "
+            "and policy_waypoints.npy",
+        ),
+        (
+            "ippo",
+            "BenchMARL",
+            "its greedy fleet flight is already re-scored in run.json (policy_cost, policy_feasible) "
+            "and policy_waypoints.npy",
+        ),
+        ("rllib-ppo", "RLlib", "its learning curve is in progress.csv and run.json (episode_return_mean)"),
+    )
+}
+
+
 def read_run_json(folder: str | Path) -> dict[str, Any]:
     """``run.json`` of a train folder, checked: a JSON object with ``algo`` (ppo/sac/td3) and ``env_id`` strings."""
     from baselines.rl.zoo import ALGOS
@@ -105,6 +126,8 @@ def read_run_json(folder: str | Path) -> dict[str, Any]:
     if not isinstance(info, dict):
         what = type(info).__name__
         raise ValueError(f"{path}: must be a JSON object (algo, env_id, ...), got a {what}")  # noqa: TRY004
+    if info.get("algo") in NOT_EVALUATED:
+        raise ValueError(f"{path}: {NOT_EVALUATED[info['algo']]}")
     if info.get("algo") not in ALGOS:
         raise ValueError(f"{path}: algo must be one of {', '.join(ALGOS)}, got {info.get('algo')!r}")
     if not isinstance(info.get("env_id"), str):

@@ -100,7 +100,7 @@ __all__ = [
 #: Defaults of every optional setting, with the reason for each (the paper gives none; errata E6).
 DEFAULTS: dict[str, Any] = {
     # a..g = 1: the public MATLAB template's values; the baseline then varies by about +-4.3,
-    # a gentle ground under the Gaussian peaks, which dominate (research/uav-model.md).
+    # a gentle ground under the Gaussian peaks, which dominate (docs/model.md, "Defaults and why").
     "terrain_constants": (1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0),
     # max(baseline, sum of peaks): the template's combination; keeps the ground visible
     # between peaks instead of raising the whole map.
