@@ -22,7 +22,6 @@ import os
 import sys
 
 from baselines.cliargs import describe, out_dir_problem
-from baselines.errors import MissingExtra
 
 # command -> module providing add_parser(subparsers) and run(args) -> int
 COMMANDS = {
@@ -84,6 +83,15 @@ def check_common(args: argparse.Namespace) -> str | None:
     return None
 
 
+def _names_an_extra(exc: ImportError) -> bool:
+    """True for the errors of the three packages that name a missing optional extra."""
+    from baselines.errors import MissingExtra
+    from optimizers.errors import MissingLibraryError
+    from uavplan_env.errors import MissingExtraError
+
+    return isinstance(exc, MissingExtra | MissingExtraError | MissingLibraryError)
+
+
 def main(argv: list[str] | None = None) -> int:
     try:  # Ctrl-C while the sub-commands import (torch, SB3 can take seconds): one line, not a traceback
         parser = build_parser()
@@ -103,7 +111,9 @@ def main(argv: list[str] | None = None) -> int:
         status = int(args.func(args) or 0)
         sys.stdout.flush()  # here, not at exit: a closed pipe is then caught below
         return status
-    except MissingExtra as exc:  # a library of an optional extra: one line naming the extra
+    except ImportError as exc:  # an optional extra the command needs: one line naming it
+        if not _names_an_extra(exc):
+            raise
         message = f"{prog}: error: {exc}"
         print(message, file=sys.stderr)
         raise UsageExit(message) from None

@@ -25,6 +25,7 @@ import uavplan_env.errors as ue
         (be.BenchError, be.BaselinesError, ValueError),
         (be.ModelTrustError, be.BaselinesError, ValueError),
         (be.BudgetExceeded, be.BaselinesError, RuntimeError),
+        (be.MissingExtra, be.BaselinesError, ImportError),
     ],
 )
 def test_every_error_has_its_package_base_and_a_builtin_type(cls: type, base: type, builtin: type) -> None:
