@@ -107,8 +107,13 @@ def main(argv: list[str] | None = None) -> int:
         problem = f"{prog}: error: {problem}"
         print(problem, file=sys.stderr)
         raise UsageExit(problem)
+    from uavplan_env.warmup import compile_notice
+
     try:
-        status = int(args.func(args) or 0)
+        # a numba compile (first run on a machine, or after an upgrade) is announced on stderr with its
+        # duration, one line; --quiet silences it
+        with compile_notice(enabled=not getattr(args, "quiet", False)):
+            status = int(args.func(args) or 0)
         sys.stdout.flush()  # here, not at exit: a closed pipe is then caught below
         return status
     except ImportError as exc:  # an optional extra the command needs: one line naming it

@@ -10,6 +10,13 @@ with ``--time-limit`` (wall seconds per UAV), ``--objective length|cost``, ``--r
 polyline (``PathCost.score_polylines``), plus ``polyline`` (per UAV, its vertices), ``fit`` (the
 least-squares fit to the scenario's waypoints, which ``waypoints`` holds, and the fit's own cost
 and verdict) and ``planner`` (its settings and per-UAV details). ``--no-pictures`` skips the PNGs.
+A planner that finds no path for some UAV within its time limit says so on stderr, writes
+``found: false`` into ``result.json`` (the straight start-goal segment stands in for that UAV and
+is scored) and exits with status 3 (``NOT_FOUND``); otherwise ``found`` is true and the status 0.
+
+Every numba kernel the run calls is compiled (first run on a machine) or loaded from numba's disk
+cache before the clock starts (:func:`uavplan_env.warmup.warm_up`); ``uavplan`` prints one line
+on stderr when it compiles, with the time it took.
 
 Before planning it prints the cost terms of the straight start-goal path and a few hand-made
 detours (the calibration of errata E6). ``--algorithm straight`` skips the optimizer and reports
@@ -36,6 +43,8 @@ import numpy as np
 
 from baselines.cliargs import bounded_int, describe, nonnegative_int, out_dir_problem, positive_int
 
+#: Exit status of a planner that found no path for some UAV (result.json then has ``found: false``).
+NOT_FOUND = 3
 # the paper's symbol of each cost term (uavplan_env.TERMS), for the printed tables
 SYMBOL = {"path": "J_path", "height": "J_height", "curve": "J_curve", "threat": "J_o", "collision": "J_m"}
 
@@ -240,6 +249,30 @@ def _prepare(args):
     return sc, prob
 
 
+def _warm_up(args, sc, problem) -> None:
+    """Compile (or load from numba's disk cache) every kernel this run calls before its clock starts:
+    the cost's and, for a planner, the World's (:func:`uavplan_env.warmup.warm_up`), and an
+    optimizer's own (a few iterations of it on a sphere function of the same bounds)."""
+    from baselines import planners
+    from uavplan_env.warmup import compile_notice, warm_up
+
+    with compile_notice(enabled=not args.quiet):
+        warm_up(sc, world=planners.is_planner(args.algorithm))
+        if args.algorithm == "straight" or planners.is_planner(args.algorithm):
+            return
+        import optimizers
+
+        optimizers.minimize(
+            lambda X: (X * X).sum(axis=1),
+            problem.lower,
+            problem.upper,
+            algorithm=args.algorithm,
+            pop_size=args.pop_size,
+            max_iter=min(args.iterations, 10),
+            seed=0,
+        )
+
+
 def run(args) -> int:
     from baselines.progress import progress_bar
     from uavplan_env import TERMS, render
@@ -251,6 +284,7 @@ def run(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
+    _warm_up(args, sc, problem)  # compiles (first run on a machine) before any clock starts
     refs = reference_paths(sc)
     ref_res = problem.cost(np.stack(list(refs.values())))
     say(
@@ -316,6 +350,8 @@ def run(args) -> int:
     seconds = time.perf_counter() - t0
 
     final = problem.cost(W[None]) if planned is None else planned.cost  # a planner: its polyline, as flown
+    found = planned is None or all(planned.found)  # False: a planner found no path for some UAV
+    shown = args.algorithm if found else f"{args.algorithm} (none found: straight)"
     result = {
         "scenario": sc.name,
         **scenario_frame(sc),
@@ -340,6 +376,7 @@ def run(args) -> int:
         **{k: float(final.terms[k][0]) for k in TERMS},
         "feasible": bool(final.feasible[0]),
         "reason": str(final.reason[0]),
+        "found": found,
         "weights": list(sc.weights),
         "per_uav": [
             {
@@ -407,11 +444,7 @@ def run(args) -> int:
         say(f"{args.algorithm}: {nit} iterations, {nfev} evaluations, {seconds:.2f} s")
     else:
         say(f"{args.algorithm}: {planned.seconds:.2f} s of planning; found {sum(planned.found)}/{sc.n_uav} UAV paths")
-    rows = (
-        [("straight", ref_res, 0), (args.algorithm, final, 0)]
-        if args.algorithm != "straight"
-        else [("straight", final, 0)]
-    )
+    rows = [("straight", ref_res, 0), (shown, final, 0)] if args.algorithm != "straight" else [("straight", final, 0)]
     if planned is not None:
         rows.append((f"{args.algorithm} waypoint fit", planned.fit_cost, 0))
     say(_table(rows, sc.weights))
@@ -424,4 +457,14 @@ def run(args) -> int:
             f"{anim.flight_time:.1f} time units ({anim.time_scale:.3g} per second)"
         )
     say(f"wrote {', '.join(str(p) for p in written)}")
+    if not found:
+        assert planned is not None
+        missing = ", ".join(str(u + 1) for u, f in enumerate(planned.found) if not f)
+        print(
+            f"uavplan plan: {args.algorithm} found no path for UAV {missing} within {args.time_limit:g} s; the "
+            f"straight start-goal segment stands in for it (scored above; result.json: found false); exit status "
+            f"{NOT_FOUND}",
+            file=sys.stderr,
+        )
+        return NOT_FOUND
     return 0

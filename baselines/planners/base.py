@@ -28,6 +28,7 @@ import numpy as np
 
 import uavplan_env as ue
 from uavplan_env.cost import CostResult, clock_positions
+from uavplan_env.warmup import warm_up
 from uavplan_env.world import World
 
 __all__ = ["MAX_REPLANS", "OBJECTIVES", "PlanResult", "PlannerSettings", "fit_waypoints", "plan_fleet", "shortcut"]
@@ -146,6 +147,7 @@ def plan_fleet(name: str, plan_one: PlanOne, scenario: ue.Scenario | str, settin
     polylines: list[np.ndarray] = []
     found: list[bool] = []
     infos: list[dict[str, Any]] = []
+    warm_up(sc)  # every kernel the planners and the scoring call, compiled before the clock starts
     t0 = time.perf_counter()
     for u in range(sc.n_uav):
         avoid = np.zeros((0, 4))

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from baselines.planners.base import PlannerSettings, shortcut, spheres_clear
+from uavplan_env.warmup import warm_up
 from uavplan_env.world import World
 
 __all__ = ["OMPL_PLANNERS", "PRM_OBJECTIVE_ERROR", "plan_one"]
@@ -108,7 +109,7 @@ def plan_one(
             a, b = point(s1), point(s2)
             return world.segment_ok(a, b, res) and bool(spheres_clear(a[None], b[None], avoid)[0])
 
-    world.segment_ok(start, goal, res)  # load the compiled kernel before the clock starts
+    warm_up(sc)  # the World kernel's signatures compiled (or loaded) before OMPL's clock starts
     si.setStateValidityChecker(state_ok)
     motion = Motion(si)
     si.setMotionValidator(motion)

@@ -225,6 +225,8 @@ class World:
             radars[:, 2] += margin
             nofly = cs.nofly.copy()
             nofly[:, 2:4] += margin
+            for a in (radars, nofly):  # read-only like every CompiledScenario array: one kernel signature
+                a.setflags(write=False)
             cs = cs._replace(radars=radars, nofly=nofly, min_clearance=cs.min_clearance + margin)
         self.compiled = cs
 
@@ -266,10 +268,12 @@ class World:
         from uavplan_env import _kernels
 
         flags = np.zeros((A.shape[0], len(CATEGORIES)), dtype=bool)
+        # writable C arrays always: numba compiles a read-only array (a Scenario's starts) as
+        # another type, i.e. a second compile of the kernel (uavplan_env.warmup warms this one)
         _kernels.world_segments(
             self.compiled,
-            np.ascontiguousarray(A),
-            np.ascontiguousarray(B),
+            np.require(A, np.float64, ("C", "W")),
+            np.require(B, np.float64, ("C", "W")),
             0.0 if resolution is None else float(resolution),
             limits,
             self.uav,

@@ -1,0 +1,154 @@
+"""Compile the numba kernels before a clock starts, and say when compiling happens.
+
+numba compiles a kernel the first time it is called with a new signature (argument types), and
+with ``cache=True`` (every kernel of the project) writes the machine code to its disk cache
+(``NUMBA_CACHE_DIR``, else ``__pycache__`` beside the module), so a later process only loads it.
+The first compile takes seconds to tens of seconds (the fused cost kernel alone about 10 s on a
+loaded 2-core machine). Two things follow:
+
+* anything timed (a planner's wall-clock limit, a reported run time) must not pay for a compile:
+  :func:`warm_up` calls every kernel signature the cost and the world queries use on tiny inputs,
+  once per process (a cache load when the cache is warm: milliseconds), and callers run it before
+  their clocks start;
+* a user waiting for a compile is told: :func:`compile_notice` listens to numba's
+  ``"numba:compile"`` events (numba fires them only for a real compile, never for a cache load)
+  and prints one line, ``compiling numba kernels (once per machine; numba caches them) ...``,
+  completed with ``done, N kernels in S s`` when the block ends.
+
+The kernels' signatures do not depend on the scenario (every :class:`CompiledScenario` holds
+read-only arrays of the same types), so one warm-up serves every scenario of the process.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import IO, Any
+
+import numpy as np
+
+from uavplan_env._backend import numba_available
+
+__all__ = ["CompileLog", "compile_notice", "warm_up"]
+
+_WARM: set[str] = set()
+
+
+@dataclass
+class CompileLog:
+    """What :func:`compile_notice` saw: ``kernels`` (names of the kernels numba compiled, in order)
+    and ``seconds`` (wall time spent in those compiles)."""
+
+    kernels: list[str] = field(default_factory=list)
+    seconds: float = 0.0
+
+
+#: The open :func:`compile_notice` blocks, innermost last: only the innermost one reports.
+_OPEN: list[object] = []
+
+
+@contextmanager
+def compile_notice(file: IO[str] | None = sys.stderr, enabled: bool = True) -> Iterator[CompileLog]:
+    """Within the block, announce numba compiles: at the first one, ``compiling numba kernels ...``
+    on ``file`` (default stderr), completed on the same line at the end of the block with the
+    number of kernels and the seconds they took. Nothing is printed when nothing compiles (a warm
+    cache) or when ``enabled`` is False or ``file`` None; the :class:`CompileLog` is filled either
+    way. Blocks nest: a compile is reported by the innermost reporting block only."""
+    log = CompileLog()
+    if not numba_available():
+        yield log
+        return
+    from numba.core import event
+
+    state = {"depth": 0, "t0": 0.0, "said": False}
+    me = object()
+    reporting = enabled and file is not None  # a silent block leaves the report to an enclosing one
+
+    class Listener(event.Listener):
+        def on_start(self, ev: Any) -> None:
+            if reporting and _OPEN[-1] is not me:
+                return
+            if state["depth"] == 0:
+                state["t0"] = time.perf_counter()
+                disp = ev.data.get("dispatcher") if isinstance(ev.data, dict) else None
+                log.kernels.append(getattr(disp, "__name__", "?"))
+                if file is not None and reporting and not state["said"]:
+                    print(
+                        "compiling numba kernels (once per machine; numba caches them on disk) ...", end="", file=file
+                    )
+                    file.flush()
+                    state["said"] = True
+            state["depth"] += 1
+
+        def on_end(self, ev: Any) -> None:
+            if reporting and _OPEN[-1] is not me:
+                return
+            state["depth"] -= 1
+            if state["depth"] == 0:
+                log.seconds += time.perf_counter() - state["t0"]
+
+    listener = Listener()
+    if reporting:
+        _OPEN.append(me)
+    event.register("numba:compile", listener)
+    try:
+        yield log
+    finally:
+        event.unregister("numba:compile", listener)
+        if reporting:
+            _OPEN.remove(me)
+        if state["said"] and file is not None:
+            n = len(log.kernels)
+            print(f" done, {n} kernel{'s' * (n != 1)} in {log.seconds:.1f} s", file=file, flush=True)
+
+
+def _straight_control_points(cs: Any, n_waypoints: int, fleets: int) -> np.ndarray:
+    """(fleets, n_uav, n_waypoints + 2, 3): every UAV's start-goal line, a valid kernel input."""
+    t = np.linspace(0.0, 1.0, n_waypoints + 2)[:, None]
+    line = cs.starts[:, None, :] * (1.0 - t) + cs.goals[:, None, :] * t  # (n_uav, n_control, 3)
+    return np.ascontiguousarray(np.broadcast_to(line, (fleets, *line.shape)))
+
+
+def warm_up(
+    scenario: Any = "paper-single", world: bool = True, file: IO[str] | None = None, enabled: bool = True
+) -> CompileLog:
+    """Compile (or load from the disk cache) every numba kernel signature the cost model uses
+    (``PathCost``: the serial and the multi-threaded fleet kernel, the terrain tables and the
+    terrain bound table) and, with ``world``, the World queries (``segment_ok``, ``segments_free``,
+    ``points_free``: one kernel), on tiny inputs of ``scenario`` (a Scenario or built-in name).
+    Once per process; a no-op without numba (``UAVPLAN_NO_NUMBA``). A compile is announced on
+    ``file`` (None: nothing printed) by :func:`compile_notice`, whose log is returned."""
+    todo = {"cost"} | ({"world"} if world else set())
+    todo -= _WARM
+    with compile_notice(file, enabled) as log:
+        if numba_available() and todo:
+            _compile(scenario, todo)
+    return log
+
+
+def _compile(scenario: Any, todo: set[str]) -> None:
+    from uavplan_env import _kernels
+    from uavplan_env.scenario import load_scenario
+    from uavplan_env.world.compiled import compile_scenario
+
+    sc = load_scenario(scenario)
+    cs = compile_scenario(sc)
+    if "cost" in todo:
+        one = _straight_control_points(cs, sc.n_waypoints, 1)
+        _kernels.raw_numba(cs, one)  # fleet_serial, terrain_tables
+        many = _straight_control_points(cs, sc.n_waypoints, -(-_kernels.PARALLEL_MIN_PATHS // sc.n_uav))
+        _kernels.raw_numba(cs, many)  # fleet_parallel (when numba runs more than one thread)
+        consts, pinv = _kernels.terrain_tables(cs)
+        _kernels.terrain_bounds(cs, consts, pinv, 2)  # built mid-run otherwise (kernel_tables)
+        _WARM.add("cost")
+    if "world" in todo:
+        from uavplan_env.world import World
+
+        w = World(sc, margin=0.5)  # a planner's inflated world: the same types as margin 0
+        a = np.array(sc.starts[0], dtype=np.float64)
+        w.segment_ok(a, np.array(sc.goals[0], dtype=np.float64), 1.0)
+        w.segment_ok(a, a, None)
+        _WARM.add("world")
