@@ -14,31 +14,33 @@ and to the env layer alone (the same env whose cost call returns a cached result
 completed path, observation, info, wrappers), which shows what the env adds per step; and the
 sequential env at ``--num-envs`` copies, native vector env against ``SyncVectorEnv``.
 
-And for the fleet (``--fleet-scenario``, default paper-three, 3 UAVs) at ``--num-envs`` copies:
-the batched :class:`uavplan_env.FleetVectorEnv` (sequential and one-shot), its TorchRL form
-:class:`uavplan_env.torchrl.FleetTorchEnv`, ``num_envs`` PettingZoo ``parallel_env`` copies in a
-Python loop (the way before the batched env), the raw batched ``PathCost`` on that many fleets
-(the ceiling: one cost call per step), and the named peer VMAS 1.5.2 ``navigation`` with 3 agents
-at ``--num-envs`` envs (target: batched fleet env >= VMAS). Both sides run on ``--threads``
-threads (default 1): ours through numba, torch and the BLAS pools (threadpoolctl), VMAS through
-``torch.set_num_threads``; with ``--threads`` > 1 the script also times the 1-thread row, so the
-two are printed side by side (the fleet kernel itself is serial below
-``uavplan_env._kernels.PARALLEL_MIN_PATHS`` paths, 256, so 64 fleets of 3 UAVs use one thread
+And for the fleet (``--fleet-scenario``, default paper-three, 3 UAVs) at each of ``--fleet-copies``
+(default 64, 256, 1024, 4096 copies): the batched :class:`uavplan_env.FleetVectorEnv` (sequential
+and one-shot), its TorchRL form :class:`uavplan_env.torchrl.FleetTorchEnv`, the raw batched
+``PathCost`` on that many fleets (the ceiling: one cost call per step) and the named peer VMAS 1.5.2
+``navigation`` with 3 agents at that many envs (targets: FleetVectorEnv >= 2x VMAS at 64 copies and
+>= 1x at 1,024, one thread), so a reader sees how each side scales with the batch; at ``--num-envs``
+copies also ``num_envs`` PettingZoo ``parallel_env`` copies in a Python loop (the way before the
+batched env). Both sides run on ``--threads`` threads (default 1): ours through numba, torch and the
+BLAS pools (threadpoolctl), VMAS through ``torch.set_num_threads``; with ``--threads`` > 1 the script
+also times the 1-thread rows, so the two are printed side by side (the fleet kernel itself is serial
+below ``uavplan_env._kernels.PARALLEL_MIN_PATHS`` paths, 256, so 64 fleets of 3 UAVs use one thread
 either way). VMAS needs the old
 ``gym`` package, so it runs in a separate venv, ``.venv-peers-vmas/`` (git-ignored), which this
 script creates on first use: ``python -m venv .venv-peers-vmas && .venv-peers-vmas/bin/pip install
 --no-deps vmas==1.5.2 gym==0.26.2 gym-notices==0.0.8 pyglet==1.5.27 cloudpickle six`` plus a
 ``.pth`` file that lends it this venv's torch and numpy (no second torch). The VMAS timing runs
-there in a subprocess (``scripts/peers/vmas_timing.py``), once per round between ours, timing
-``--seconds`` of steps after its start-up. ``--no-vmas`` skips it; when the venv cannot be set
-up the script exits 2.
+there in a subprocess (``scripts/peers/vmas_timing.py``), once per round between ours (all copy
+counts in one process), timing ``--seconds`` of steps per count after its start-up. ``--no-vmas``
+skips it; when the venv cannot be set up the script exits 2.
 
 Both vector envs use ``autoreset_mode="SameStep"``, so every call scores ``num_envs`` paths (with
 ``NextStep`` every other call of a one-step env would only reset). Each contender is timed in
 ``--rounds`` interleaved rounds of ``--seconds`` and its best round is reported, so background
 load on the machine hits all of them alike.
 
-    .venv/bin/python scripts/bench_env.py [--num-envs 64] [--seconds 1.0] [--rounds 3] [--threads 1] [--no-vmas]
+    .venv/bin/python scripts/bench_env.py [--num-envs 64] [--fleet-copies 64,256,1024,4096] [--seconds 1.0]
+        [--rounds 3] [--threads 1] [--no-vmas]
 """
 
 from __future__ import annotations
@@ -71,6 +73,7 @@ class Args:
     rounds: int = 3
     seed: int = 0
     fleet_scenario: str = "paper-three"
+    fleet_copies: str = "64,256,1024,4096"
     threads: int = 1
     no_vmas: bool = False
 
@@ -110,12 +113,13 @@ def vmas_python() -> Path:
     return py
 
 
-def vmas_rate(py: Path, args: Args, threads: int) -> tuple[float, dict]:
-    """VMAS navigation env-steps/s (and versions) from one run of the peer script on ``threads`` torch threads."""
-    cfg = {"num_envs": args.num_envs, "n_agents": 3, "seconds": args.seconds, "seed": args.seed, "threads": threads}
+def vmas_rates(py: Path, args: Args, counts: list[int], threads: int) -> tuple[dict[int, float], dict]:
+    """VMAS navigation env-steps/s per env count (and versions) from one run of the peer script on
+    ``threads`` torch threads."""
+    cfg = {"num_envs": counts, "n_agents": 3, "seconds": args.seconds, "seed": args.seed, "threads": threads}
     proc = subprocess.run([str(py), str(VMAS_SCRIPT), json.dumps(cfg)], check=True, capture_output=True, text=True)
     out = json.loads(proc.stdout.strip().splitlines()[-1])
-    return float(out["env_steps_per_s"]), out["versions"]
+    return {int(k): float(v) for k, v in out["env_steps_per_s"].items()}, out["versions"]
 
 
 def set_threads(k: int) -> None:
@@ -203,25 +207,44 @@ def main() -> None:
             layer.reset()
 
     fleet_sc = ue.load_scenario(args.fleet_scenario)
+    try:
+        copies = [int(c) for c in args.fleet_copies.split(",")]
+        assert copies and min(copies) >= 1
+    except (ValueError, AssertionError):
+        print(
+            f"error: --fleet-copies must be a comma-separated list of ints >= 1, got {args.fleet_copies!r}",
+            file=sys.stderr,
+        )
+        sys.exit(2)
     fleet_cost = ue.PathCost(fleet_sc)
     fprob = ue.PlanningProblem(fleet_sc, cost=fleet_cost, encoding="free")
-    fleet_wp = fprob.decode(fprob.lower + rng.random((n, fprob.dim)) * (fprob.upper - fprob.lower))
-    fleet_cost(fleet_wp)
-    fvec = FleetVectorEnv(n, scenario=fleet_sc)
-    fvec.reset(seed=args.seed)
-    fvec_one = FleetVectorEnv(n, one_shot=True, scenario=fleet_sc)
-    fvec_one.reset(seed=args.seed)
-    fleet_moves = rng.uniform(-1, 1, (n, fvec.n_uav, 3))
-    fleet_x = rng.uniform(-1, 1, (n, fvec.n_uav, 3 * fvec.n_waypoints))
-    torch_env = FleetTorchEnv(num_envs=n, scenario=fleet_sc, seed=args.seed)
-    td = torch_env.reset()
-    td[("uav", "action")] = torch.as_tensor(fleet_moves, dtype=torch.float32)
-    tstate = {"td": td}
+    fleet_rows: dict[int, dict] = {}
+    for m in copies:  # per copy count: the raw cost, the two batched envs and the TorchRL env
+        fleet_wp = fprob.decode(fprob.lower + rng.random((m, fprob.dim)) * (fprob.upper - fprob.lower))
+        fleet_cost(fleet_wp)
+        fvec = FleetVectorEnv(m, scenario=fleet_sc)
+        fvec.reset(seed=args.seed)
+        fvec_one = FleetVectorEnv(m, one_shot=True, scenario=fleet_sc)
+        fvec_one.reset(seed=args.seed)
+        fleet_moves = rng.uniform(-1, 1, (m, fvec.n_uav, 3))
+        fleet_x = rng.uniform(-1, 1, (m, fvec.n_uav, 3 * fvec.n_waypoints))
+        torch_env = FleetTorchEnv(num_envs=m, scenario=fleet_sc, seed=args.seed)
+        td = torch_env.reset()
+        td[("uav", "action")] = torch.as_tensor(fleet_moves, dtype=torch.float32)
+        tstate = {"td": td, "action": td[("uav", "action")]}
 
-    def torch_step():
-        _, nxt = torch_env.step_and_maybe_reset(tstate["td"])
-        nxt[("uav", "action")] = td[("uav", "action")]
-        tstate["td"] = nxt
+        def torch_step(env=torch_env, st=tstate):
+            _, nxt = env.step_and_maybe_reset(st["td"])
+            nxt[("uav", "action")] = st["action"]
+            st["td"] = nxt
+
+        fleet_rows[m] = {
+            "fleet raw PathCost": lambda wp=fleet_wp: fleet_cost(wp),
+            "FleetVectorEnv": lambda e=fvec, a=fleet_moves: e.step_arrays(a),
+            "FleetVectorEnv one-shot": lambda e=fvec_one, a=fleet_x: e.step_arrays(a),
+            "FleetTorchEnv": torch_step,
+        }
+    fleet_moves = rng.uniform(-1, 1, (n, fleet_sc.n_uav, 3))
 
     pz = [multi_uav_v0.parallel_env(scenario=fleet_sc) for _ in range(n)]
     for i, e in enumerate(pz):
@@ -253,29 +276,31 @@ def main() -> None:
         "env layer alone": layer_step,
         "sequential native vector env": lambda: seq_native.step(moves),
         "sequential SyncVectorEnv": lambda: seq_sync.step(moves),
-        "fleet raw PathCost": lambda: fleet_cost(fleet_wp),
-        "FleetVectorEnv": lambda: fvec.step_arrays(fleet_moves),
-        "FleetVectorEnv one-shot": lambda: fvec_one.step_arrays(fleet_x),
-        "FleetTorchEnv": torch_step,
         "parallel_env loop": pz_loop,
     }
     counts = [1] if args.threads == 1 else [1, args.threads]
-    fleet_rows = ("FleetVectorEnv", "FleetTorchEnv")  # also timed at --threads when > 1
+    many_rows = ("FleetVectorEnv", "FleetTorchEnv")  # also timed at --threads when > 1
     best = dict.fromkeys(contenders, 0.0)
-    many = {k: 0.0 for k in fleet_rows}
-    vmas_best = dict.fromkeys(counts, 0.0)
+    fbest = {m: dict.fromkeys(row, 0.0) for m, row in fleet_rows.items()}  # calls/s per copy count
+    many = {m: dict.fromkeys(many_rows, 0.0) for m in copies}
+    vmas_best = {k: dict.fromkeys(copies, 0.0) for k in counts}  # env-steps/s
     vmas_versions: dict = {}
     for _ in range(args.rounds):
         for k in counts:
             set_threads(k)
-            for name, fn in contenders.items():
-                if k == 1:
+            if k == 1:
+                for name, fn in contenders.items():
                     best[name] = max(best[name], rate(fn, args.seconds))
-                elif name in fleet_rows:
-                    many[name] = max(many[name], rate(fn, args.seconds))
+            for m, row in fleet_rows.items():
+                for name, fn in row.items():
+                    if k == 1:
+                        fbest[m][name] = max(fbest[m][name], rate(fn, args.seconds))
+                    elif name in many_rows:
+                        many[m][name] = max(many[m][name], rate(fn, args.seconds))
             if py is not None:
-                r, vmas_versions = vmas_rate(py, args, k)
-                vmas_best[k] = max(vmas_best[k], r)
+                r, vmas_versions = vmas_rates(py, args, copies, k)
+                for m in copies:
+                    vmas_best[k][m] = max(vmas_best[k][m], r[m])
     set_threads(1)
 
     paths = {
@@ -313,33 +338,41 @@ def main() -> None:
         f"  native / SyncVectorEnv            : "
         f"{paths['sequential native vector env'] / paths['sequential SyncVectorEnv']:>12.2f} x"
     )
-    fvec_rate = paths["FleetVectorEnv"]
     print(
-        f"fleet {fleet_sc.name} ({fvec.n_uav} UAVs, n_waypoints={fleet_sc.n_waypoints}), {n} copies, env-steps/s "
-        "(one env-step = one fleet step, every UAV acts)"
+        f"fleet {fleet_sc.name} ({fleet_sc.n_uav} UAVs, n_waypoints={fleet_sc.n_waypoints}), env-steps/s (one env-step = "
+        f"one fleet step, every UAV acts), 1 thread; best of {args.rounds} x {args.seconds:g} s"
     )
-    print(f"  raw batched PathCost on {n} fleets : {paths['fleet raw PathCost']:>12,.0f} fleets/s (ceiling)")
-    print(f"  FleetVectorEnv, sequential        : {fvec_rate:>12,.0f}")
-    print(f"  FleetVectorEnv, one-shot          : {paths['FleetVectorEnv one-shot']:>12,.0f}")
-    print(f"  FleetTorchEnv (TorchRL), seq.     : {paths['FleetTorchEnv']:>12,.0f}")
-    print(f"  {n} parallel_env in a Python loop  : {paths['parallel_env loop']:>12,.0f}")
-    print(f"  FleetVectorEnv / parallel_env loop: {fvec_rate / paths['parallel_env loop']:>12.2f} x")
-    print(f"  FleetVectorEnv / raw PathCost     : {fvec_rate / paths['fleet raw PathCost']:>12.1%}")
-    if py is not None:
-        v1 = vmas_best[1]
+    vname = f"VMAS {vmas_versions.get('vmas')} nav." if py is not None else "VMAS (off)"
+    print(
+        f"  {'copies':>6} {'raw PathCost':>12} {'FleetVectorEnv':>14} {'one-shot':>9} {'FleetTorchEnv':>13} "
+        f"{vname:>15} {'FVE/VMAS':>8} {'FTE/VMAS':>8} {'FVE/raw':>7}"
+    )
+    for m in copies:
+        r = {k: v * m for k, v in fbest[m].items()}
+        v = vmas_best[1][m] if py is not None else float("nan")
         print(
-            f"  VMAS {vmas_versions.get('vmas')} navigation, 3 agents, {n} envs (torch {vmas_versions.get('torch')},"
-            f" 1 thread): {v1:,.0f}"
+            f"  {m:>6,} {r['fleet raw PathCost']:>12,.0f} {r['FleetVectorEnv']:>14,.0f} "
+            f"{r['FleetVectorEnv one-shot']:>9,.0f} {r['FleetTorchEnv']:>13,.0f} {v:>15,.0f} "
+            f"{r['FleetVectorEnv'] / v:>7.2f}x {r['FleetTorchEnv'] / v:>7.2f}x {r['FleetVectorEnv'] / r['fleet raw PathCost']:>7.1%}"
         )
-        print(f"  FleetVectorEnv / VMAS, 1 thread   : {fvec_rate / v1:>12.2f} x  (target >= 1)")
-        print(f"  FleetTorchEnv / VMAS, 1 thread    : {paths['FleetTorchEnv'] / v1:>12.2f} x")
-        if args.threads > 1:
-            k, vk = args.threads, vmas_best[args.threads]
-            print(f"  at {k} threads (ours: numba, torch, BLAS; VMAS: torch):")
-            print(f"    FleetVectorEnv, sequential      : {many['FleetVectorEnv'] * n:>12,.0f}")
-            print(f"    FleetTorchEnv (TorchRL), seq.   : {many['FleetTorchEnv'] * n:>12,.0f}")
-            print(f"    VMAS navigation                 : {vk:>12,.0f}")
-            print(f"    FleetVectorEnv / VMAS, {k} threads: {many['FleetVectorEnv'] * n / vk:>11.2f} x")
+    print(
+        "  (targets: FleetVectorEnv / VMAS >= 2 at 64 copies, >= 1 at 1,024; raw PathCost = the ceiling, one cost "
+        "call per step)"
+    )
+    if n in fbest:
+        fvec_rate = fbest[n]["FleetVectorEnv"] * n
+        print(f"  {n} parallel_env in a Python loop: {paths['parallel_env loop']:>12,.0f}")
+        print(f"  FleetVectorEnv / parallel_env loop at {n} copies: {fvec_rate / paths['parallel_env loop']:.2f} x")
+    if py is not None:
+        print(f"  VMAS: {vmas_versions.get('vmas')} navigation, 3 agents, torch {vmas_versions.get('torch')}")
+    if args.threads > 1:
+        k = args.threads
+        print(f"  at {k} threads (ours: numba, torch, BLAS; VMAS: torch):")
+        print(f"  {'copies':>6} {'FleetVectorEnv':>14} {'FleetTorchEnv':>13} {'VMAS':>10} {'FVE/VMAS':>8}")
+        for m in copies:
+            v = vmas_best[k][m] if py is not None else float("nan")
+            fv = many[m]["FleetVectorEnv"] * m
+            print(f"  {m:>6,} {fv:>14,.0f} {many[m]['FleetTorchEnv'] * m:>13,.0f} {v:>10,.0f} {fv / v:>7.2f}x")
 
 
 if __name__ == "__main__":

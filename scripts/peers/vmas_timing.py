@@ -3,10 +3,11 @@
 VMAS 1.5.2 imports the old ``gym`` package (``from gym import spaces``), which the project's
 environment does not carry; the peers venv holds vmas, gym 0.26.2, gym-notices and pyglet and
 borrows torch and numpy from the project's venv through a ``.pth`` file (one torch for both).
-Reads a JSON config from argv[1] (``num_envs``, ``n_agents``, ``seconds``, ``seed``, ``threads``, default
-1) and prints one JSON object: ``{"versions": {...}, "env_steps_per_s": float}``, env-steps/s = ``num_envs``
-times the ``step`` calls per second of ``vmas.make_env("navigation", ...)`` on ``threads`` torch threads, with
-actions sampled once (``get_random_action``) so only the env is timed.
+Reads a JSON config from argv[1] (``num_envs``: an int or a list of ints, ``n_agents``, ``seconds``,
+``seed``, ``threads``, default 1) and prints one JSON object: ``{"versions": {...}, "env_steps_per_s":
+{num_envs: float}}``, env-steps/s = ``num_envs`` times the ``step`` calls per second of
+``vmas.make_env("navigation", ...)`` on ``threads`` torch threads, each count timed for ``seconds``
+after one untimed step, with actions sampled once (``get_random_action``) so only the env is timed.
 """
 
 from __future__ import annotations
@@ -19,10 +20,7 @@ import torch
 import vmas
 
 
-def main() -> None:
-    cfg = json.loads(sys.argv[1])
-    torch.set_num_threads(int(cfg.get("threads", 1)))
-    n = int(cfg["num_envs"])
+def rate(n: int, cfg: dict) -> float:
     env = vmas.make_env("navigation", num_envs=n, device="cpu", continuous_actions=True,
                         n_agents=int(cfg["n_agents"]), seed=int(cfg["seed"]))
     env.reset()
@@ -34,9 +32,15 @@ def main() -> None:
         calls += 1
         dt = time.perf_counter() - t0
         if dt >= float(cfg["seconds"]):
-            break
-    print(json.dumps({"versions": {"vmas": vmas.__version__, "torch": torch.__version__},
-                      "env_steps_per_s": calls * n / dt}))
+            return calls * n / dt
+
+
+def main() -> None:
+    cfg = json.loads(sys.argv[1])
+    torch.set_num_threads(int(cfg.get("threads", 1)))
+    counts = cfg["num_envs"] if isinstance(cfg["num_envs"], list) else [cfg["num_envs"]]
+    rates = {str(int(n)): rate(int(n), cfg) for n in counts}
+    print(json.dumps({"versions": {"vmas": vmas.__version__, "torch": torch.__version__}, "env_steps_per_s": rates}))
 
 
 if __name__ == "__main__":
