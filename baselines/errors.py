@@ -10,12 +10,13 @@ class                built-in base     raised for
 ``ModelTrustError``  ``ValueError``    a model folder that would need unpickling, untrusted
 ``BudgetExceeded``   ``RuntimeError``  an env step past the arena's evaluation budget
 ``MissingExtra``     ``ImportError``   a command needs an optional extra that is not installed
+``IndicatorError``   ``ValueError``    a front or reference point an indicator cannot take
 ===================  ================  ===================================================
 """
 
 from __future__ import annotations
 
-__all__ = ["BaselinesError", "BenchError", "BudgetExceeded", "MissingExtra", "ModelTrustError"]
+__all__ = ["BaselinesError", "BenchError", "BudgetExceeded", "IndicatorError", "MissingExtra", "ModelTrustError"]
 
 
 class BaselinesError(Exception):
@@ -37,3 +38,7 @@ class BudgetExceeded(BaselinesError, RuntimeError):
 class MissingExtra(BaselinesError, ImportError):
     """A command or agent needs an optional library that is not installed; the message names the
     extra of ``uavplan`` that installs it (:mod:`baselines.extras`)."""
+
+
+class IndicatorError(BaselinesError, ValueError):
+    """A front or reference point a quality indicator cannot take (non-finite, unbounded, empty)."""

@@ -35,6 +35,10 @@ EXTRA_OF: dict[str, str] = {
     "ioh": "bbob",
     "cocoex": "bbob",
     "plotly": "viz",
+    "pymoo": "moo",
+    "moocore": "moo",
+    "mo_gymnasium": "moo",
+    "morl_baselines": "morl",
 }
 
 

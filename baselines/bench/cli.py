@@ -29,6 +29,7 @@ BENCHMARKS: dict[str, str] = {
     "ablation": "baselines.bench.ablation",
     "versus": "baselines.bench.versus",
     "bbob": "baselines.bench.bbob",
+    "pareto": "baselines.bench.pareto",
 }
 
 __all__ = ["BENCHMARKS", "add_common_arguments", "add_parser", "nonnegative_int", "positive_int"]

@@ -136,6 +136,8 @@ class RunOutcome:
         Best decision vector.
     extra : dict
         Benchmark-specific result columns (``EXTRA_COLUMNS`` of the module).
+    arrays : dict
+        More named float arrays for the run's ``.npz`` (e.g. ``bench pareto``'s front ``F``, ``X``).
     """
 
     best: float
@@ -145,3 +147,4 @@ class RunOutcome:
     curve: np.ndarray
     x: np.ndarray | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)

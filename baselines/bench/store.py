@@ -4,7 +4,8 @@ Layout::
 
     OUT/bench.json        the command fingerprint (benchmark + every argument that changes results)
     OUT/results.csv       one row per finished run, appended at once (single write, flush, fsync)
-    OUT/runs/<key>.npz    per run: ``curve`` (iterations,) best-so-far and ``x`` (dim,) best vector
+    OUT/runs/<key>.npz    per run: ``curve`` (iterations,) best-so-far and ``x`` (dim,) best vector, and
+                          the benchmark's own arrays (``RunOutcome.arrays``, e.g. a front)
     OUT/summary.md, *.png rendered from the above by the benchmark's ``report``
 
 Only the parent process writes, and only one process per ``--out``: :meth:`Store.lock` holds an
@@ -347,6 +348,10 @@ class Store:
         arrays: dict[str, Any] = {"curve": np.asarray(outcome.curve, dtype=float)}
         if outcome.x is not None:
             arrays["x"] = np.asarray(outcome.x, dtype=float)
+        for name, value in outcome.arrays.items():
+            if name in arrays:
+                raise BenchError(f"run {key}: array name {name!r} is reserved")
+            arrays[name] = np.asarray(value, dtype=float)
         buf = io.BytesIO()
         np.savez(buf, **arrays)
         tmp = self.runs_dir / f".{key}.tmp"
