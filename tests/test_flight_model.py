@@ -154,8 +154,9 @@ def test_climb_limit_in_toml_round_trip(tmp_path):
     ue.save_scenario(sc, tmp_path / "s.toml")
     assert "climb_max_deg = 30.0" in (tmp_path / "s.toml").read_text()
     assert ue.load_scenario(tmp_path / "s.toml") == sc
-    for name in ue.list_scenarios():
-        assert ue.load_scenario(name).climb_max_deg == ue.DEFAULTS["climb_max_deg"] == 45.0
+    for name in ue.list_scenarios():  # the paper's world keeps the default; real worlds give their own
+        sc = ue.load_scenario(name)
+        assert sc.climb_max_deg == ue.DEFAULTS["climb_max_deg"] == 45.0 or sc.units == "m"
 
 
 # ---------------------------------------------------------------------- diagnostics

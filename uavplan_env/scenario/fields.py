@@ -57,6 +57,8 @@ LIMITS: dict[str, int] = {
     "nofly": 10_000,  # threats.nofly rows
     "grid_cells": 4096 * 4096,  # terrain.grid: ny * nx nodes (16.8 M, 134 MB as float64)
     "grid_bytes": 4096 * 4096 * 8 + 65_536,  # the .npy file
+    "dem_cells": 16384 * 16384,  # terrain.dem: width * height from the GeoTIFF's header (268 M cells)
+    "dem_bytes": 4 * 1024**3,  # terrain.dem: the GeoTIFF file (4 GiB)
     "toml_bytes": 16 * 1024 * 1024,  # a scenario TOML file
     "toml_depth": 8,  # nesting of tables/arrays (the schema needs 4)
     "name": 256,  # characters
@@ -81,6 +83,12 @@ SCHEMA: dict[str, dict[str, str]] = {
         "peaks": "peaks",
         "grid": "height_grid",
         "grid_extent": "height_grid",
+        # an elevation raster (GeoTIFF), read into height_grid and georef at load (scenario/dem.py)
+        "dem": "height_grid",
+        "dem_bounds": "height_grid",
+        "dem_crs": "height_grid",
+        "dem_nodata": "height_grid",
+        "dem_cell": "height_grid",
     },
     "threats": {"radars": "radars", "nofly": "nofly"},
     "uav": {

@@ -479,8 +479,8 @@ class Scenario:
                 elif name == "georef":
                     if self.georef is not None:
                         sub[key] = self.georef.to_toml()
-                elif name == "height_grid":
-                    if self.height_grid is not None:
+                elif name == "height_grid":  # a raster (terrain.dem) is saved as the grid it was read into
+                    if self.height_grid is not None and key in ("grid", "grid_extent"):
                         sub[key] = (
                             (grid_path or self.height_grid.source) if key == "grid" else list(self.height_grid.extent)
                         )
@@ -509,7 +509,8 @@ def scenario_from_dict(doc: dict[str, Any], base_dir: Path | None = None) -> Sce
     unknown = sorted(set(doc) - _TOP)
     if unknown:
         raise ScenarioError(f"unknown top-level key(s) {_short(unknown, 200)}; allowed: {sorted(_TOP)}")
-    for req in ("map", "uav"):
+    has_dem = isinstance(doc.get("terrain"), dict) and any(str(k).startswith("dem") for k in doc["terrain"])
+    for req in ("uav",) if has_dem else ("map", "uav"):  # with a raster, the map box defaults to the raster's
         if req not in doc:
             raise ScenarioError(
                 f"missing required key {req!r}; allowed: a [map] table with x, y, z"
@@ -523,6 +524,7 @@ def scenario_from_dict(doc: dict[str, Any], base_dir: Path | None = None) -> Sce
             kw[k] = doc[k]
     terrain_consts = list(DEFAULTS["terrain_constants"])
     grid = extent = None
+    dem: dict[str, Any] = {}
     for table, keys in _TABLES.items():
         sub = doc.get(table, {})
         if not isinstance(sub, dict):
@@ -532,7 +534,7 @@ def scenario_from_dict(doc: dict[str, Any], base_dir: Path | None = None) -> Sce
         bad = sorted(set(sub) - set(keys))
         if bad:
             raise ScenarioError(f"{table}: unknown key(s) {_short(bad, 200)}; allowed: {sorted(keys)}")
-        if table == "map":
+        if table == "map" and not has_dem:
             missing = sorted({"x", "y", "z"} - set(sub))
             if missing:
                 raise ScenarioError(f"map: missing key(s) {missing}; allowed: x, y, z as [min, max]")
@@ -540,6 +542,8 @@ def scenario_from_dict(doc: dict[str, Any], base_dir: Path | None = None) -> Sce
             target = keys[k]
             if target == "terrain_constants":
                 terrain_consts[TERRAIN_KEYS.index(k)] = v
+            elif target == "height_grid" and k.startswith("dem"):  # a raster: read below
+                dem[k] = v
             elif target == "height_grid":  # grid and grid_extent: built below, together
                 grid, extent = (v, extent) if k == "grid" else (grid, v)
             elif target == "georef":
@@ -547,6 +551,8 @@ def scenario_from_dict(doc: dict[str, Any], base_dir: Path | None = None) -> Sce
             else:
                 kw[target] = v
     kw["terrain_constants"] = tuple(terrain_consts)
+    if dem:  # before the grid: a raster with a grid is refused before either file is read
+        _from_dem(dem, kw, doc, grid is not None or extent is not None, base_dir)
     if (grid is None) != (extent is None):
         raise ScenarioError(
             "terrain.grid and terrain.grid_extent: give both or neither; allowed: "
@@ -592,6 +598,58 @@ def scenario_from_dict(doc: dict[str, Any], base_dir: Path | None = None) -> Sce
             del rows[name]
     kw.update(rows)
     return Scenario(**kw)
+
+
+def _from_dem(
+    dem: dict[str, Any], kw: dict[str, Any], doc: dict[str, Any], has_grid: bool, base_dir: Path | None
+) -> None:
+    """Read ``[terrain] dem`` into ``kw``: the height grid and georef, units "m", the map box and the
+    penalty where the document gives none (scenario/dem.py reads and checks the raster)."""
+    from uavplan_env.scenario.dem import read_dem
+
+    if "dem" not in dem:
+        raise ScenarioError(f"terrain.{sorted(dem)[0]}: given without terrain.dem; allowed: with dem = 'area.tif' only")
+    if has_grid:
+        raise ScenarioError("terrain.dem and terrain.grid: give one; allowed: a raster (dem) or a .npy grid (grid)")
+    if "georef" in kw:
+        raise ScenarioError(
+            "map.georef: given with terrain.dem, whose georeference comes from the raster; allowed: omit map.georef"
+        )
+    if kw.get("units", "m") != "m":
+        raise ScenarioError(f"map.units: {_short(kw['units'])} with terrain.dem (heights in metres); allowed: 'm'")
+    path = dem["dem"]
+    if not isinstance(path, str) or not path or len(path) > LIMITS["path"] or "\0" in path:
+        raise ScenarioError(
+            f"terrain.dem: expected a GeoTIFF path string, got {_short(path)}; allowed: a path of 1 to "
+            f"{LIMITS['path']} characters"
+        )
+    p = Path(path)
+    if not p.is_absolute() and base_dir is not None:
+        p = base_dir / p
+    raster = read_dem(
+        str(p),
+        bounds=dem.get("dem_bounds"),
+        crs=dem.get("dem_crs"),
+        nodata=dem.get("dem_nodata", "refuse"),
+        cell=dem.get("dem_cell"),
+    )
+    g = raster.grid
+    kw.update(height_grid=g, georef=raster.georef, units="m")
+    kw.setdefault("x_range", g.extent[:2])
+    kw.setdefault("y_range", g.extent[2:])
+    # z from the lowest ground to 500 m above the highest, in whole 10 m
+    lo, hi = float(g.z.min()), float(g.z.max())
+    kw.setdefault("z_range", (10.0 * math.floor(lo / 10.0), 10.0 * math.ceil((hi + 500.0) / 10.0)))
+    given = doc.get("penalty")
+    penalty: dict[str, Any] = given if isinstance(given, dict) else {}
+    if "constant" not in penalty or "slope" not in penalty:
+        try:
+            box = np.array([_as_range(k, kw[k]) for k in ("x_range", "y_range", "z_range")])
+        except ScenarioError:
+            return  # the Scenario names the bad range
+        constant, slope = metric_penalty(box)
+        kw.setdefault("penalty", constant)
+        kw.setdefault("penalty_slope", slope)
 
 
 def _builtin_dir() -> Traversable:
