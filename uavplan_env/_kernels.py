@@ -24,7 +24,11 @@ terrain bound table (:func:`terrain_bounds`: a sample provably more than ``min_c
 the ground adds nothing to the terrain terms, so its height is not computed), the baseline cap
 (:func:`baseline_cap`: under ``combine = "max"`` a peak sum at or above it is the height) and the
 separation prefilter (:func:`separation_terms`: a tick interval over which a pair stays apart on
-one axis needs no closest-approach test).
+one axis needs no closest-approach test) and the building grid (:func:`seg_buildings`: a segment
+visits only the buildings listed in the grid cells its box touches, and box-tests them before the
+exact test; ``prefilter=False`` puts every building in one cell). The terrain bound table bounds the
+ground alone, which is all the terrain check reads: buildings are their own category, tested
+exactly by their own stage (:func:`building_terms`), never through the terrain height.
 
 The one approximation: a Gaussian peak whose exponent exceeds ``PEAK_CUTOFF`` (= 36) is skipped,
 changing the terrain height by less than ``h * exp(-36)`` (about 2.3e-14 for h = 100, one ulp of 100).
@@ -42,7 +46,8 @@ import numpy as np
 from numba import njit, prange
 
 from uavplan_env.cost.raw import RawTerms
-from uavplan_env.terms import CLIMB, NOFLY, OUT_OF_MAP, RADAR, TERRAIN, TURN
+from uavplan_env.terms import BUILDING, CLIMB, NOFLY, OUT_OF_MAP, RADAR, TERRAIN, TURN
+from uavplan_env.world.compiled import building_grid
 
 if TYPE_CHECKING:
     from uavplan_env.world.compiled import CompiledScenario
@@ -236,6 +241,160 @@ def seg_noflys(
 
 
 @njit(cache=True, inline="always")
+def inside_rings(px: float, py: float, edges: np.ndarray, e0: int, e1: int) -> bool:
+    """Even-odd crossing rule of the point against the ring edges ``edges[e0:e1]`` (x0, y0, x1, y1):
+    the twin of :func:`uavplan_env.scenario.buildings.inside_rings`, the same arithmetic."""
+    c = False
+    for e in range(e0, e1):
+        ay = edges[e, 1]
+        by = edges[e, 3]
+        if (ay > py) != (by > py):
+            ax = edges[e, 0]
+            if px < ax + (py - ay) * (edges[e, 2] - ax) / (by - ay):
+                c = not c
+    return c
+
+
+@njit(cache=True, inline="always")
+def seg_building(
+    x0: float,
+    y0: float,
+    z0: float,
+    dx: float,
+    dy: float,
+    dz: float,
+    roof: float,
+    edges: np.ndarray,
+    e0: int,
+    e1: int,
+    ts: np.ndarray,
+) -> tuple[bool, float]:
+    """Exact test of the segment ``(x0, y0, z0) + t (dx, dy, dz)`` against one building (its ring
+    edges ``edges[e0:e1]``, its roof): (inside the prism somewhere, the fraction of t in [0, 1]
+    inside). The interval is clipped to z <= roof, split at its crossings of the edges (sorted
+    into the scratch ``ts``, at least e1 - e0 + 2 long), and each piece's midpoint is tested by
+    :func:`inside_rings` (a degenerate piece: its one point). The twin of
+    :func:`uavplan_env.world.queries._building_pairs`, step by step."""
+    if dz == 0.0:
+        if z0 > roof:
+            return False, 0.0
+        lo = 0.0
+        hi = 1.0
+    else:
+        tr = (roof - z0) / dz
+        if dz > 0.0:
+            lo = 0.0
+            hi = min(1.0, tr)
+        else:
+            lo = max(0.0, tr)
+            hi = 1.0
+        if lo > hi:
+            return False, 0.0
+    m = 0
+    for e in range(e0, e1):
+        ax = edges[e, 0]
+        ay = edges[e, 1]
+        ex = edges[e, 2] - ax
+        ey = edges[e, 3] - ay
+        den = dx * ey - dy * ex
+        if den != 0.0:
+            wx = ax - x0
+            wy = ay - y0
+            t = (wx * ey - wy * ex) / den
+            sp = (wx * dy - wy * dx) / den
+            if sp >= 0.0 and sp <= 1.0 and t > lo and t < hi:
+                k = m  # insertion sort: few crossings per building
+                while k > 0 and ts[k - 1] > t:
+                    ts[k] = ts[k - 1]
+                    k -= 1
+                ts[k] = t
+                m += 1
+    hit = False
+    frac = 0.0
+    a = lo
+    for i in range(m + 1):
+        b = ts[i] if i < m else hi
+        tm = 0.5 * (a + b)
+        if inside_rings(x0 + tm * dx, y0 + tm * dy, edges, e0, e1):
+            hit = True
+            frac += b - a
+        a = b
+    return hit, frac
+
+
+@njit(cache=True, inline="always")
+def grid_cell(v: float, lo: float, scale: float, n: int) -> int:
+    """Cell index of a coordinate on one axis of the building grid, clamped to [0, n - 1]: the
+    formula of :func:`uavplan_env.world.compiled._cells`."""
+    return int(min(max((v - lo) * scale, 0.0), n - 1.0))
+
+
+@njit(cache=True, inline="always")
+def seg_buildings(
+    x0: float,
+    y0: float,
+    z0: float,
+    dx: float,
+    dy: float,
+    dz: float,
+    cs: CompiledScenario,
+    ts: np.ndarray,
+    hid: np.ndarray,
+    hfr: np.ndarray,
+) -> tuple[bool, float]:
+    """Buildings test of one segment: (inside any prism, summed length inside the prisms). Only the
+    buildings listed in the grid cells the segment's box touches are visited, each once (at the
+    first cell its box and the segment's box share), and only those whose box (footprint box, z <=
+    roof) meets the segment's get the exact test (:func:`seg_building`). The fractions inside are
+    summed in building order (kept sorted in the scratch ``hid``, ``hfr``, (n_bldg,) each), so the sum
+    is the same bits whatever the grid (the reference sums in that order too)."""
+    fr = cs.bgrid_frame
+    xlo = min(x0, x0 + dx)
+    xhi = max(x0, x0 + dx)
+    ylo = min(y0, y0 + dy)
+    yhi = max(y0, y0 + dy)
+    zlo = min(z0, z0 + dz)
+    if xlo > fr[1] or xhi < fr[0] or ylo > fr[3] or yhi < fr[2]:
+        return False, 0.0
+    nx = cs.bgrid_n[0]
+    ny = cs.bgrid_n[1]
+    i0 = grid_cell(xlo, fr[0], fr[4], nx)
+    i1 = grid_cell(xhi, fr[0], fr[4], nx)
+    j0 = grid_cell(ylo, fr[2], fr[5], ny)
+    j1 = grid_cell(yhi, fr[2], fr[5], ny)
+    box = cs.bldg_box
+    nh = 0
+    for j in range(j0, j1 + 1):
+        for i in range(i0, i1 + 1):
+            c = j * nx + i
+            for r in range(cs.bgrid_start[c], cs.bgrid_start[c + 1]):
+                b = cs.bgrid_ids[r]
+                # visit a building once: at the first cell shared by its box and the segment's box
+                if max(i0, cs.bldg_cell0[b, 0]) != i or max(j0, cs.bldg_cell0[b, 1]) != j:
+                    continue
+                if xlo > box[b, 1] or xhi < box[b, 0] or ylo > box[b, 3] or yhi < box[b, 2] or zlo > box[b, 4]:
+                    continue
+                h, f = seg_building(
+                    x0, y0, z0, dx, dy, dz, box[b, 4], cs.bldg_edges, cs.bldg_start[b], cs.bldg_start[b + 1], ts
+                )
+                if h:
+                    k = nh  # insertion by building id: hits are rare, a few per segment at most
+                    while k > 0 and hid[k - 1] > b:
+                        hid[k] = hid[k - 1]
+                        hfr[k] = hfr[k - 1]
+                        k -= 1
+                    hid[k] = b
+                    hfr[k] = f
+                    nh += 1
+    if nh == 0:
+        return False, 0.0
+    frac = 0.0
+    for k in range(nh):
+        frac += hfr[k]
+    return True, frac * math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+@njit(cache=True, inline="always")
 def box_out(x: float, y: float, z: float, box: np.ndarray) -> float:
     """Summed distance of the point outside the check box per axis (0 inside)."""
     o = 0.0
@@ -406,6 +565,27 @@ def segment_terms(
 
 
 @njit(cache=True, inline="always")
+def building_terms(
+    Su: np.ndarray, cs: CompiledScenario, ts: np.ndarray, hid: np.ndarray, hfr: np.ndarray
+) -> tuple[bool, float]:
+    """The buildings along one path's samples Su (n, 3): (violated, depth = summed length inside the
+    prisms over the intervals / their number), by :func:`seg_buildings` on every interval; ``ts``
+    (at least ``cs.bldg_max_edges + 2``), ``hid``, ``hfr`` (n_bldg,): scratch."""
+    nseg = Su.shape[0] - 1
+    bad = False
+    dsum = 0.0
+    for k in range(nseg):
+        x0 = Su[k, 0]
+        y0 = Su[k, 1]
+        z0 = Su[k, 2]
+        h, length = seg_buildings(x0, y0, z0, Su[k + 1, 0] - x0, Su[k + 1, 1] - y0, Su[k + 1, 2] - z0, cs, ts, hid, hfr)
+        if h:
+            bad = True
+            dsum += length
+    return bad, dsum / nseg
+
+
+@njit(cache=True, inline="always")
 def turn_terms(Su: np.ndarray, seg_u: np.ndarray, cs: CompiledScenario, u: int) -> tuple[float, bool, float, float]:
     """The turning angles of one path's samples Su (n, 3) of UAV ``u`` (whose turn limit applies),
     interval lengths seg_u (n-1,): (J_curve, turn violated, turn depth, largest angle in rad);
@@ -570,6 +750,10 @@ def _fleet_one(
     U = C.shape[1]
     n = S.shape[2]
     seg = np.empty((U, n - 1))
+    nb = cs.bldg_box.shape[0]
+    ts = np.empty(cs.bldg_max_edges + 2)
+    hid = np.empty(nb, dtype=np.int64)
+    hfr = np.empty(nb)
     for u in range(U):
         Su = S[p, u]
         arc_length_samples(C[p, u], cs.dense_first, cs.dense_weights, cs.dense_spans, scratch, Su)
@@ -590,6 +774,10 @@ def _fleet_one(
         viol[p, u, CLIMB] = cbad
         depth[p, u, CLIMB] = cdepth
         max_climb[p, u] = cmax
+        if nb:
+            bbad, bdepth = building_terms(Su, cs, ts, hid, hfr)
+            viol[p, u, BUILDING] = bbad
+            depth[p, u, BUILDING] = bdepth
         cv, turn_bad, turn_depth, tmax = turn_terms(Su, seg[u], cs, u)
         curve[p, u] = cv
         viol[p, u, TURN] = turn_bad
@@ -813,6 +1001,10 @@ def world_segments(
     climb limit of UAV ``uav``)."""
     consts, pinv = terrain_tables(cs)
     tan2 = cs.tan_climb_max[uav] * cs.tan_climb_max[uav]
+    nb = cs.bldg_box.shape[0]
+    ts = np.empty(cs.bldg_max_edges + 2)
+    hid = np.empty(nb, dtype=np.int64)
+    hfr = np.empty(nb)
     for i in range(A.shape[0]):
         x0, y0, z0 = A[i, 0], A[i, 1], A[i, 2]
         dx, dy, dz = B[i, 0] - x0, B[i, 1] - y0, B[i, 2] - z0
@@ -822,6 +1014,8 @@ def world_segments(
         zlo = min(z0, z0 + dz)
         flags[i, RADAR] = seg_radars(x0, y0, z0, dx, dy, dz, dd, xlo, xhi, ylo, yhi, zlo, cs.radars)[0]
         flags[i, NOFLY] = seg_noflys(x0, y0, z0, dx, dy, dz, xlo, xhi, ylo, yhi, zlo, cs.nofly)[0]
+        if nb:
+            flags[i, BUILDING] = seg_buildings(x0, y0, z0, dx, dy, dz, cs, ts, hid, hfr)[0]
         flags[i, OUT_OF_MAP] = (
             box_out(x0, y0, z0, cs.check_box) > 0.0 or box_out(B[i, 0], B[i, 1], B[i, 2], cs.check_box) > 0.0
         )
@@ -895,6 +1089,8 @@ def raw_numba(
     P, U = C.shape[:2]
     out = RawTerms.empty(P, U)
     S = np.empty((P, U, cs.n_samples, 3))
+    if not prefilter:  # one grid cell holding every building: each segment box-tests them all
+        cs = cs._replace(**building_grid(cs.bldg_box, 1))
     args = (
         np.ascontiguousarray(C),
         cs,

@@ -10,6 +10,7 @@ violation arrays of both cost backends (numba reads them as compile-time constan
 from __future__ import annotations
 
 __all__ = [
+    "BUILDING",
     "CATEGORIES",
     "CATEGORY_TERM",
     "CLIMB",
@@ -28,9 +29,9 @@ __all__ = [
 TERMS = ("path", "height", "curve", "threat", "collision")
 
 #: Violation categories in reason strings, in this order ("+"-joined when several apply).
-CATEGORIES = ("terrain", "radar", "no-fly", "out-of-map", "turn", "climb", "separation")
+CATEGORIES = ("terrain", "radar", "no-fly", "building", "out-of-map", "turn", "climb", "separation")
 #: Integer code of each category (its index in CATEGORIES).
-TERRAIN, RADAR, NOFLY, OUT_OF_MAP, TURN, CLIMB, SEPARATION = range(len(CATEGORIES))
+TERRAIN, RADAR, NOFLY, BUILDING, OUT_OF_MAP, TURN, CLIMB, SEPARATION = range(len(CATEGORIES))
 #: Categories checked on one path alone (the backends' per-path columns); separation needs a pair.
 PATH_CATEGORIES = CATEGORIES[:SEPARATION]
 #: The term that carries each category's penalty: obstacles in J_o, the flight limits (turn rate,
@@ -40,6 +41,7 @@ CATEGORY_TERM = {
     "terrain": "threat",
     "radar": "threat",
     "no-fly": "threat",
+    "building": "threat",
     "out-of-map": "threat",
     "turn": "curve",
     "climb": "curve",

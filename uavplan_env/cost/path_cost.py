@@ -52,6 +52,10 @@ Terms (per UAV, "before weights"; the fleet's term is the sum over its UAVs):
     the radar centre; the segment clipped to the cylinder's height slab, then its closest
     horizontal approach to the axis), so a thin obstacle cannot slip between two samples; the
     radar test uses the whole sphere, whose lower half is underground anyway;
+  - buildings ("building", prisms of a footprint polygon up to the roof): exact segment tests too
+    (:func:`~uavplan_env.world.building_hits`: the interval clipped to z <= roof, split where it
+    crosses the footprint's edges, each piece's midpoint tested by the even-odd rule); the depth is
+    the length flown inside, so a path that cuts a corner ranks better than one through the middle;
   - map box ("out-of-map"): every sample inside the box (up to 1e-9 of its span, so that
     waypoints on the boundary are not flagged through float rounding of the spline).
 * ``collision`` J_m (errata E2): UAVs fly their sampled paths, each at its own constant speed v_u
@@ -122,6 +126,7 @@ from uavplan_env.scenario import Scenario, load_scenario
 from uavplan_env.scenario.fields import shorten
 from uavplan_env.scenario.terrain import Terrain
 from uavplan_env.terms import (
+    BUILDING,
     CATEGORIES,
     CATEGORY_TERM,
     CLIMB,
@@ -137,6 +142,7 @@ from uavplan_env.terms import (
 )
 from uavplan_env.world import (
     box_excess,
+    building_hits,
     climb_excess,
     nofly_d2,
     radar_d2,
@@ -157,6 +163,7 @@ __all__ = [
     "clock_positions",
     "numba_available",
     "arc_length_samples",
+    "building_terms",
     "raw_from_samples",
     "raw_numpy",
     "sample_terms",
@@ -567,6 +574,18 @@ def segment_terms(
     )
 
 
+def building_terms(cs: CompiledScenario, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(violated, depth) (P, U) of the buildings along the sampled paths S (P, U, n, 3): exact tests
+    of every sample interval against the prisms (:func:`~uavplan_env.world.building_hits`); the
+    depth is the summed length inside the prisms over the intervals, divided by their number
+    (the mean over segments, as the radar and no-fly depths)."""
+    P, U, n, _ = S.shape
+    if not cs.bldg_box.shape[0]:
+        return np.zeros((P, U), dtype=bool), np.zeros((P, U))
+    hit, inside = building_hits(cs, S[..., :-1, :].reshape(-1, 3), np.diff(S, axis=-2).reshape(-1, 3))
+    return np.asarray(hit.reshape(P, U, n - 1).any(axis=-1)), inside.reshape(P, U, n - 1).sum(axis=-1) / (n - 1)
+
+
 def turn_terms(cs: CompiledScenario, S: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """J_curve (P, U) of the sampled paths S (P, U, n, 3) and (violated, depth, largest angle in
     rad) of the turn limit, by :func:`~uavplan_env.world.turn_cos`."""
@@ -635,7 +654,7 @@ def separation_terms(
 
 def raw_from_samples(cs: CompiledScenario, S: np.ndarray, active: np.ndarray | None = None) -> RawTerms:
     """The raw per-UAV quantities of arc-length samples S (pop, n_uav, n_samples, 3): the stages
-    :func:`sample_terms`, :func:`segment_terms`, :func:`turn_terms`, :func:`clock_positions` and
+    :func:`sample_terms`, :func:`segment_terms`, :func:`building_terms`, :func:`turn_terms`, :func:`clock_positions` and
     :func:`separation_terms` (the numba kernel has one twin of each, tests/test_cost_backends.py).
     ``active`` (pop, n_uav) bool or None (all): an inactive UAV's quantities are 0 and it is in no
     pair (:meth:`PathCost.__call__`)."""
@@ -646,6 +665,7 @@ def raw_from_samples(cs: CompiledScenario, S: np.ndarray, active: np.ndarray | N
         cs, S
     )
     length, (viol[..., RADAR], depth[..., RADAR]), (viol[..., NOFLY], depth[..., NOFLY]), climb = segment_terms(cs, S)
+    viol[..., BUILDING], depth[..., BUILDING] = building_terms(cs, S)
     viol[..., CLIMB], depth[..., CLIMB], max_climb = climb
     curve, (viol[..., TURN], depth[..., TURN], max_turn) = turn_terms(cs, S)
     if U > 1:

@@ -55,6 +55,9 @@ LIMITS: dict[str, int] = {
     "peaks": 10_000,  # terrain.peaks rows
     "radars": 10_000,  # threats.radars rows
     "nofly": 10_000,  # threats.nofly rows
+    "buildings": 10_000,  # [[threats.building]] tables plus the GeoJSON file's polygons
+    "building_vertices": 1024,  # vertices of one building (outer ring and holes)
+    "geojson_bytes": 32 * 1024 * 1024,  # the threats.buildings GeoJSON file
     "grid_cells": 4096 * 4096,  # terrain.grid: ny * nx nodes (16.8 M, 134 MB as float64)
     "grid_bytes": 4096 * 4096 * 8 + 65_536,  # the .npy file
     "dem_cells": 16384 * 16384,  # terrain.dem: width * height from the GeoTIFF's header (268 M cells)
@@ -63,7 +66,7 @@ LIMITS: dict[str, int] = {
     "toml_depth": 8,  # nesting of tables/arrays (the schema needs 4)
     "name": 256,  # characters
     "description": 10_000,
-    "path": 4096,  # characters of terrain.grid
+    "path": 4096,  # characters of terrain.grid, threats.buildings
 }
 
 
@@ -73,6 +76,8 @@ LIMITS: dict[str, int] = {
 #: one row of every field it names: ``start`` and ``goal`` (required) and the UAV's own settings
 #: (optional, :data:`UAV_SETTINGS`). ``name`` and ``description`` are top-level keys. ``map.units`` and
 #: ``map.georef`` (a sub-table ``[map.georef]`` with ``crs`` and ``origin``) are optional, x, y, z required.
+#: ``threats.building`` (an array of tables, inline) and ``threats.buildings`` (a GeoJSON path) together
+#: make ``buildings`` (:mod:`uavplan_env.scenario.buildings`).
 TERRAIN_KEYS = ("a", "b", "c", "d", "e", "f", "g")
 TOP_LEVEL = ("name", "description")
 SCHEMA: dict[str, dict[str, str]] = {
@@ -90,7 +95,7 @@ SCHEMA: dict[str, dict[str, str]] = {
         "dem_nodata": "height_grid",
         "dem_cell": "height_grid",
     },
-    "threats": {"radars": "radars", "nofly": "nofly"},
+    "threats": {"radars": "radars", "nofly": "nofly", "building": "buildings", "buildings": "buildings"},
     "uav": {
         "start": "starts",
         "goal": "goals",
@@ -146,7 +151,7 @@ def field_error(name: str, problem: str, allowed: str) -> ScenarioError:
         idx = name[len(base) :].split("]")[0] + "]"
         key = f"uav{idx}.{_UAV_KEY[base]}"
         return ScenarioError(f"{name} (TOML {key}): {problem}; allowed: {allowed}")
-    key = _TOML_KEY.get(base, name)
+    key = _TOML_KEY.get(base, base)
     suffix = name[len(name.split("[")[0]) :]
     label = name if key == name.split("[")[0] else f"{name} (TOML {key}{suffix})"
     return ScenarioError(f"{label}: {problem}; allowed: {allowed}")

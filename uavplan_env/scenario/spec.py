@@ -22,6 +22,10 @@ field              shape         columns
 ``nofly``          (n_nofly, 4)  x, y, R, H: a vertical cylinder of radius R from z = 0 to z = H
 =================  ============  ===========================================================
 
+``buildings`` is a :class:`~uavplan_env.scenario.buildings.Buildings` (footprint polygons and
+heights; each an extruded prism up to its roof, ``height`` above the lowest ground at its outer
+vertices: :mod:`uavplan_env.scenario.buildings`); :attr:`Scenario.building_roofs` are the roofs.
+
 TOML layout (every key but ``map`` and ``[[uav]]`` is optional; defaults in :data:`DEFAULTS`)::
 
     name = "paper-single"
@@ -31,6 +35,8 @@ TOML layout (every key but ``map`` and ``[[uav]]`` is optional; defaults in :dat
     [terrain]  a = 1.0 ... g = 1.0   combine = "max"   peaks = [[x, y, h, xs, ys], ...]
                grid = "heights.npy"   grid_extent = [x0, x1, y0, y1]      # optional user grid
     [threats]  radars = [[x, y, R], ...]   nofly = [[x, y, R, H], ...]
+               buildings = "city.geojson"                                 # optional footprints file
+    [[threats.building]]  footprint = [[x, y], ...]   height = h          # one table per building
     [[uav]]    start = [x, y, z]   goal = [x, y, z]                       # one table per UAV
                speed = 1.5   theta_max_deg = 40.0   climb_max_deg = 30.0   # optional, the UAV's own
     [path]     n_waypoints = 10   n_samples = 100   theta_max_deg = 60.0   climb_max_deg = 45.0
@@ -61,6 +67,7 @@ from typing import Any, cast
 
 import numpy as np
 
+from uavplan_env.scenario.buildings import Buildings, inside_rings, load_buildings
 from uavplan_env.scenario.fields import (
     LIMITS,
     MAX_ABS,
@@ -73,6 +80,7 @@ from uavplan_env.scenario.fields import (
     UAV_SETTINGS,
     ScenarioError,
     check_regular_file,
+    readonly,
 )
 from uavplan_env.scenario.fields import as_choice as _as_choice
 from uavplan_env.scenario.fields import as_float as _as_float
@@ -86,6 +94,7 @@ from uavplan_env.scenario.geo import UNITS, Georef, metric_penalty
 from uavplan_env.scenario.terrain import HeightGrid, Terrain
 
 __all__ = [
+    "Buildings",
     "DEFAULTS",
     "Georef",
     "HeightGrid",
@@ -176,6 +185,7 @@ class Scenario:
     height_grid: HeightGrid | None = None
     radars: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     nofly: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    buildings: Buildings = field(default_factory=Buildings)
     weights: tuple[float, float, float] = DEFAULTS["weights"]
     theta_max_deg: float = DEFAULTS["theta_max_deg"]
     climb_max_deg: float = DEFAULTS["climb_max_deg"]
@@ -237,6 +247,9 @@ class Scenario:
                 "HeightGrid(z, extent) or None",
             )
         self._validate_world()
+        s(self, "buildings", Buildings.from_tables(self.buildings))
+        # the roofs (absolute z) are derived once: height above the lowest ground at the outer vertices
+        s(self, "_roofs", readonly(self.buildings.roofs(Terrain.from_scenario(self).height)))
         w: tuple[float, ...] = self.weights
         if not _is_sequence(w) or len(w) != 3:
             raise _err(
@@ -358,6 +371,8 @@ class Scenario:
                             f"{p.tolist()} is inside no-fly zone {i} ({x}, {y}, R={rad}, H={hgt})",
                             "outside every no-fly cylinder",
                         )
+            if len(self.buildings):
+                self._outside_buildings(kind, pts)
             if kind == "goals":
                 # a trip shorter than 1 % of the map diagonal is no planning problem: the path has no
                 # direction, and optimizers return loops where staying put would cost 0
@@ -386,7 +401,31 @@ class Scenario:
                         f"pairwise distance >= safe_separation = {self.safe_separation}",
                     )
 
+    def _outside_buildings(self, kind: str, pts: np.ndarray) -> None:
+        """No start (goal) inside a building: inside its footprint (even-odd rule) at or below its roof."""
+        edges, start = self.buildings.edges()
+        bb = self.buildings.bbox()
+        roofs = self.building_roofs
+        for u, p in enumerate(pts):
+            near = np.flatnonzero(
+                (bb[:, 0] <= p[0]) & (p[0] <= bb[:, 1]) & (bb[:, 2] <= p[1]) & (p[1] <= bb[:, 3]) & (p[2] <= roofs)
+            )
+            for b in near:
+                e = edges[start[b] : start[b + 1]]
+                if inside_rings(np.array(p[0]), np.array(p[1]), e):
+                    raise _err(
+                        f"{kind}[{u}]",
+                        f"{p.tolist()} is inside building {b} (roof at z = {roofs[b]:.6g})",
+                        "outside every building (above its roof or off its footprint)",
+                    )
+
     # ------------------------------------------------------------------ derived, read-only
+    @property
+    def building_roofs(self) -> np.ndarray:
+        """(n_buildings,) absolute roof z of each building: its ``height`` plus the lowest ground
+        height at its footprint's outer vertices."""
+        return cast(np.ndarray, self.__dict__["_roofs"])
+
     @property
     def n_uav(self) -> int:
         """Number of UAVs in the fleet."""
@@ -479,6 +518,9 @@ class Scenario:
                 elif name == "georef":
                     if self.georef is not None:
                         sub[key] = self.georef.to_toml()
+                elif name == "buildings":  # written inline (a GeoJSON source is read into the tables)
+                    if key == "building" and len(self.buildings):
+                        sub[key] = self.buildings.to_tables()
                 elif name == "height_grid":  # a raster (terrain.dem) is saved as the grid it was read into
                     if self.height_grid is not None and key in ("grid", "grid_extent"):
                         sub[key] = (
@@ -525,6 +567,7 @@ def scenario_from_dict(doc: dict[str, Any], base_dir: Path | None = None) -> Sce
     terrain_consts = list(DEFAULTS["terrain_constants"])
     grid = extent = None
     dem: dict[str, Any] = {}
+    inline_buildings = buildings_file = None
     for table, keys in _TABLES.items():
         sub = doc.get(table, {})
         if not isinstance(sub, dict):
@@ -548,6 +591,8 @@ def scenario_from_dict(doc: dict[str, Any], base_dir: Path | None = None) -> Sce
                 grid, extent = (v, extent) if k == "grid" else (grid, v)
             elif target == "georef":
                 kw[target] = Georef.from_toml(v)
+            elif target == "buildings":  # [[threats.building]] and threats.buildings: read below, together
+                inline_buildings, buildings_file = (v, buildings_file) if k == "building" else (inline_buildings, v)
             else:
                 kw[target] = v
     kw["terrain_constants"] = tuple(terrain_consts)
@@ -571,6 +616,8 @@ def scenario_from_dict(doc: dict[str, Any], base_dir: Path | None = None) -> Sce
         kw["height_grid"] = HeightGrid(
             cast(Any, str(p)), cast(Any, tuple(extent) if isinstance(extent, list) else extent), source=grid
         )
+    if inline_buildings is not None or buildings_file is not None:
+        kw["buildings"] = load_buildings(inline_buildings, buildings_file, base_dir)
     uavs = doc["uav"]
     if not isinstance(uavs, list) or not uavs:
         raise ScenarioError(

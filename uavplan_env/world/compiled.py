@@ -15,7 +15,7 @@ polyline at ``j / (n_samples - 1)`` of its length.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, DTypeLike
@@ -25,7 +25,15 @@ from uavplan_env.world import spline
 if TYPE_CHECKING:
     from uavplan_env.scenario import Scenario
 
-__all__ = ["DENSE_PER_INTERVAL", "LIMIT_TOL", "WAYPOINT_LIMIT", "CompiledScenario", "compile_scenario"]
+__all__ = [
+    "DENSE_PER_INTERVAL",
+    "LIMIT_TOL",
+    "WAYPOINT_LIMIT",
+    "CompiledScenario",
+    "building_arrays",
+    "building_grid",
+    "compile_scenario",
+]
 
 #: Dense parameter-uniform points per final sample interval. 8 keeps the chord-length error of
 #: the arc length below 0.1 % on the optimised paths of the built-ins (tests/test_cost.py checks
@@ -40,6 +48,8 @@ WAYPOINT_LIMIT = 1e12
 #: forms the checks compare against (``tan_climb_max``, ``cos_theta_max``) include it; the violation
 #: depths are measured from the limits themselves.
 LIMIT_TOL = 1e-9
+#: Most cells per axis of the uniform grid of building ids (:func:`building_grid`).
+BUILDING_GRID_MAX = 256
 
 
 class CompiledScenario(NamedTuple):
@@ -50,6 +60,17 @@ class CompiledScenario(NamedTuple):
     check_box: np.ndarray  # (3, 2) map box widened by 1e-9 of its span (rounding of the spline)
     radars: np.ndarray  # (n_radar, 3) x, y, R
     nofly: np.ndarray  # (n_nofly, 4) x, y, R, H
+    # buildings (building_arrays): every ring edge, building by building, and each prism's box
+    bldg_edges: np.ndarray  # (n_edges, 4) x0, y0, x1, y1
+    bldg_start: np.ndarray  # (n_bldg + 1,) int64: building b's edges are rows bldg_start[b]:bldg_start[b + 1]
+    bldg_box: np.ndarray  # (n_bldg, 5) xlo, xhi, ylo, yhi of the footprint, roof z
+    bldg_max_edges: int  # the most edges of one building
+    # the uniform grid of building ids over the buildings' union box (building_grid)
+    bgrid_frame: np.ndarray  # (6,) xlo, xhi, ylo, yhi of the union box, nx / width, ny / height
+    bgrid_n: np.ndarray  # (2,) int64 nx, ny
+    bgrid_start: np.ndarray  # (nx * ny + 1,) int64: cell (i, j)'s ids are bgrid_ids[start[j*nx+i]:start[j*nx+i+1]]
+    bgrid_ids: np.ndarray  # (n_refs,) int64 building ids, ascending within a cell
+    bldg_cell0: np.ndarray  # (n_bldg, 2) int64: the first cell (i, j) of each footprint's box
     terrain_constants: np.ndarray  # (7,) a..g
     peaks: np.ndarray  # (n_peak, 5) x, y, h, xs, ys
     combine_max: bool  # terrain: max(baseline, peaks) (else sum)
@@ -80,6 +101,63 @@ def _ro(a: ArrayLike, dtype: DTypeLike = np.float64) -> np.ndarray:
     return a
 
 
+def _cells(v: np.ndarray, lo: float, scale: float, n: int) -> np.ndarray:
+    """Cell index of coordinates v on one grid axis (clamped to [0, n - 1]); the kernel's
+    ``_kernels.grid_cell`` is the same formula, so both sides agree on every rounding."""
+    return np.minimum(np.maximum((v - lo) * scale, 0.0), n - 1.0).astype(np.int64)
+
+
+def building_grid(box: np.ndarray, cells: int | None = None) -> dict[str, Any]:
+    """The uniform grid of building ids over the union of the footprints' boxes ``box`` (n, 5):
+    ``cells`` per axis (None: ``ceil(2 sqrt(n))``, at most ``BUILDING_GRID_MAX``, about one building
+    per cell for a city), each building listed in every cell its box touches. A segment then tests
+    only the buildings of the cells its own box touches (``_kernels.building_terms``)."""
+    n = box.shape[0]
+    if cells is None:
+        cells = min(max(int(math.ceil(2.0 * math.sqrt(n))), 1), BUILDING_GRID_MAX)
+    if n:
+        xlo, xhi, ylo, yhi = (
+            float(box[:, 0].min()),
+            float(box[:, 1].max()),
+            float(box[:, 2].min()),
+            float(box[:, 3].max()),
+        )
+    else:
+        xlo, xhi, ylo, yhi = 0.0, 1.0, 0.0, 1.0
+    sx, sy = cells / (xhi - xlo), cells / (yhi - ylo)
+    i0, i1 = _cells(box[:, 0], xlo, sx, cells), _cells(box[:, 1], xlo, sx, cells)
+    j0, j1 = _cells(box[:, 2], ylo, sy, cells), _cells(box[:, 3], ylo, sy, cells)
+    refs = [
+        (j * cells + i, b)
+        for b in range(n)
+        for j in range(int(j0[b]), int(j1[b]) + 1)
+        for i in range(int(i0[b]), int(i1[b]) + 1)
+    ]
+    ref = np.array(refs, dtype=np.int64).reshape(-1, 2)
+    ref = ref[np.lexsort((ref[:, 1], ref[:, 0]))]
+    start = np.searchsorted(ref[:, 0], np.arange(cells * cells + 1)).astype(np.int64)
+    return dict(
+        bgrid_frame=_ro([xlo, xhi, ylo, yhi, sx, sy]),
+        bgrid_n=_ro([cells, cells], np.int64),
+        bgrid_start=_ro(start, np.int64),
+        bgrid_ids=_ro(ref[:, 1], np.int64),
+        bldg_cell0=_ro(np.stack([i0, j0], axis=1).reshape(n, 2), np.int64),
+    )
+
+
+def building_arrays(edges: np.ndarray, start: np.ndarray, box: np.ndarray) -> dict[str, Any]:
+    """The building fields of a :class:`CompiledScenario` from the ring edges (n_edges, 4), their
+    offsets ``start`` (n + 1,) and the prisms' boxes (n, 5) (footprint box, roof): the arrays and
+    the grid of ids (:func:`building_grid`)."""
+    return dict(
+        bldg_edges=_ro(np.asarray(edges).reshape(-1, 4)),
+        bldg_start=_ro(start, np.int64),
+        bldg_box=_ro(np.asarray(box).reshape(-1, 5)),
+        bldg_max_edges=int(np.diff(start).max(initial=0)),
+        **building_grid(np.asarray(box).reshape(-1, 5)),
+    )
+
+
 def compile_scenario(sc: Scenario) -> CompiledScenario:
     """The :class:`CompiledScenario` of ``sc`` (a validated Scenario)."""
     box = sc.box
@@ -96,12 +174,15 @@ def compile_scenario(sc: Scenario) -> CompiledScenario:
         for d, c in zip(climb_deg, climb, strict=True)
     ]
     speed = sc.uav_setting("speed")
+    edges, estart = sc.buildings.edges()
+    bbox = np.concatenate([sc.buildings.bbox(), sc.building_roofs[:, None]], axis=1)
     return CompiledScenario(
         starts=_ro(sc.starts),
         goals=_ro(sc.goals),
         check_box=_ro(np.stack([box[:, 0] - 1e-9 * span, box[:, 1] + 1e-9 * span], axis=1)),
         radars=_ro(sc.radars),
         nofly=_ro(sc.nofly),
+        **building_arrays(edges, estart, bbox),
         terrain_constants=_ro(sc.terrain_constants),
         peaks=_ro(sc.peaks),
         combine_max=sc.terrain_combine == "max",

@@ -5,17 +5,20 @@
 * ``points_free(P)`` -> :class:`Verdict`: is each point free, and if not, why ("terrain": less
   than ``min_clearance`` above the ground; "radar": inside a radar's sphere (ground-centred, so
   its upper half is the hemisphere); "no-fly": inside a no-fly cylinder (z from 0 to H);
+  "building": inside a building's prism (footprint by the even-odd rule, z at most the roof);
   "out-of-map": outside the map box);
 * ``segments_free(A, B, resolution=...)`` -> :class:`Verdict`: is each straight segment A->B
-  free: exact against the radar spheres and the no-fly cylinders (closest approach of the
-  segment, not samples), inside the box iff both ends are (the box is convex), terrain clearance
+  free: exact against the radar spheres, the no-fly cylinders (closest approach of the
+  segment, not samples) and the buildings (:func:`building_hits`: the segment clipped to z <= roof,
+  split at its crossings of the footprint's edges, each piece's midpoint tested), inside the box iff
+  both ends are (the box is convex), terrain clearance
   at both ends and at points at most ``resolution`` world units apart in between (``None``:
   ends only, which is what the cost checks on its sample intervals), and the flight-path angle
   against ``climb_max`` ("climb", when ``limits=True``) of the World's UAV (``World(sc, uav=u)``
   or ``world.for_uav(u)``; default UAV 0: in a scenario without per-UAV limits, the fleet-wide one);
 * ``clearance(P)`` -> (N,): the signed distance of each point to the nearest constraint
   (terrain: vertical height above ``min_clearance``; radars and no-fly zones: Euclidean
-  distance to the sphere / solid cylinder; the box: distance to its nearest face); negative
+  distance to the sphere / solid cylinder / building prism; the box: distance to its nearest face); negative
   inside a constraint, so ``clearance(P) > 0`` implies ``points_free(P).free``.
 
 One set of rules. The functions below (:func:`terrain_gap`, :func:`box_excess`,
@@ -29,7 +32,9 @@ thousands of random paths per built-in scenario). A planner that checks its moti
 ``World`` of the scenario therefore uses the cost's own rules.
 
 ``margin`` (world units, >= 0) inflates the obstacles for a planner: radar and no-fly radii
-(and no-fly heights) grow by ``margin`` and the terrain clearance by ``margin``; the map box
+(and no-fly heights) grow by ``margin``, building footprints are buffered by it (shapely, mitred
+corners: they contain the exact offset) and their roofs raised by it, and the terrain clearance
+grows by ``margin``; the map box
 is not shrunk (starts and goals may sit on it). ``World(sc)`` (margin 0) is the cost's world.
 
 Limits at the limit: an interval within :data:`~uavplan_env.world.compiled.LIMIT_TOL` radians of
@@ -48,14 +53,16 @@ from numpy.typing import ArrayLike
 
 from uavplan_env._backend import select_backend
 from uavplan_env.scenario import Scenario, load_scenario
+from uavplan_env.scenario.buildings import inside_rings
 from uavplan_env.scenario.terrain import ground_height
-from uavplan_env.terms import CATEGORIES, CLIMB, NOFLY, OUT_OF_MAP, RADAR, TERRAIN
-from uavplan_env.world.compiled import CompiledScenario, compile_scenario
+from uavplan_env.terms import BUILDING, CATEGORIES, CLIMB, NOFLY, OUT_OF_MAP, RADAR, TERRAIN
+from uavplan_env.world.compiled import CompiledScenario, building_arrays, compile_scenario
 
 __all__ = [
     "Verdict",
     "World",
     "box_excess",
+    "building_hits",
     "climb_excess",
     "nofly_d2",
     "radar_d2",
@@ -65,7 +72,10 @@ __all__ = [
 ]
 
 #: The categories a World query can name, in CATEGORIES order (the reason strings join them).
-WORLD_CATEGORIES = (TERRAIN, RADAR, NOFLY, OUT_OF_MAP, CLIMB)
+WORLD_CATEGORIES = (TERRAIN, RADAR, NOFLY, BUILDING, OUT_OF_MAP, CLIMB)
+#: Segment-building pairs per block of the candidate search and of the exact test of
+#: :func:`building_hits` (bounds its temporaries to a few tens of MiB whatever the query).
+_PAIR_BLOCK = 1 << 22
 
 
 # ---------------------------------------------------------------------- the rules (numpy, batched)
@@ -137,6 +147,89 @@ def nofly_d2(cs: CompiledScenario, p0: np.ndarray, d: np.ndarray) -> np.ndarray:
     return np.where(ok, qx * qx + qy * qy, np.inf)
 
 
+def _building_pairs(
+    cs: CompiledScenario, p0: np.ndarray, d: np.ndarray, seg: np.ndarray, b: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The exact test of segments ``p0[seg] + t d[seg]`` against buildings ``b`` (M pairs):
+    (inside (M,) bool, the fraction of t in [0, 1] inside the prism (M,)). The rule: clip t to the
+    roof's half-space z <= roof, split [lo, hi] at the segment's crossings of the ring edges,
+    and test each piece's midpoint by the even-odd rule (:func:`~uavplan_env.scenario.buildings.inside_rings`);
+    a degenerate piece (lo = hi, or a point) tests its one point. The numba kernel's
+    ``seg_building`` is the same arithmetic, step by step."""
+    x0, y0, z0 = p0[seg, 0], p0[seg, 1], p0[seg, 2]
+    dx, dy, dz = d[seg, 0], d[seg, 1], d[seg, 2]
+    roof = cs.bldg_box[b, 4]
+    flat = dz == 0.0
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        tr = (roof - z0) / np.where(flat, 1.0, dz)
+    lo = np.where(flat | (dz > 0.0), 0.0, np.maximum(0.0, tr))
+    hi = np.where(flat, 1.0, np.where(dz > 0.0, np.minimum(1.0, tr), 1.0))
+    ok = np.where(flat, z0 <= roof, lo <= hi)
+    k = cs.bldg_max_edges
+    first, count = cs.bldg_start[b], cs.bldg_start[b + 1] - cs.bldg_start[b]
+    rows = first[:, None] + np.arange(k)
+    E = np.where(
+        (np.arange(k) < count[:, None])[..., None], cs.bldg_edges[np.minimum(rows, len(cs.bldg_edges) - 1)], np.nan
+    )
+    ax, ay, bx, by = (E[..., i] for i in range(4))
+    ex, ey = bx - ax, by - ay
+    den = dx[:, None] * ey - dy[:, None] * ex
+    wx, wy = ax - x0[:, None], ay - y0[:, None]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        t = (wx * ey - wy * ex) / den
+        sp = (wx * dy[:, None] - wy * dx[:, None]) / den
+    cross = (den != 0.0) & (sp >= 0.0) & (sp <= 1.0) & (t > lo[:, None]) & (t < hi[:, None])
+    c = np.sort(np.where(cross, t, np.inf), axis=1)
+    nv = cross.sum(axis=1)
+    c = np.where(np.isinf(c), hi[:, None], c)
+    ts = np.concatenate([lo[:, None], c, hi[:, None]], axis=1)  # (M, k + 2)
+    mid = 0.5 * (ts[:, :-1] + ts[:, 1:])  # (M, k + 1)
+    px = x0[:, None] + mid * dx[:, None]
+    py = y0[:, None] + mid * dy[:, None]
+    piece = (np.arange(k + 1) <= nv[:, None]) & ok[:, None]
+    inside = piece & inside_rings(px, py, E[:, None, :, :])
+    return inside.any(axis=1), np.where(inside, ts[:, 1:] - ts[:, :-1], 0.0).sum(axis=1)
+
+
+def building_hits(cs: CompiledScenario, p0: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Segments ``p0 + t d`` (t in [0, 1]; p0, d (N, 3)) against every building: (inside any
+    prism (N,) bool, summed length inside the prisms (N,), world units). Candidates are the
+    buildings whose box (footprint box, z <= roof) meets the segment's box; each candidate pair gets
+    the exact test (:func:`_building_pairs`). A point (d = 0) is inside iff it is in a prism."""
+    N = p0.shape[0]
+    hit = np.zeros(N, dtype=bool)
+    inside = np.zeros(N)
+    nb = cs.bldg_box.shape[0]
+    if not nb or not N:
+        return hit, inside
+    p1 = p0 + d
+    lo, hi = np.minimum(p0, p1), np.maximum(p0, p1)
+    bb = cs.bldg_box
+    step = max(1, _PAIR_BLOCK // (8 * nb))
+    segs, blds = [], []
+    for a in range(0, N, step):  # the candidate search in blocks of segments (memory, not speed)
+        sl = slice(a, a + step)
+        near = (
+            (lo[sl, 0, None] <= bb[:, 1])
+            & (hi[sl, 0, None] >= bb[:, 0])
+            & (lo[sl, 1, None] <= bb[:, 3])
+            & (hi[sl, 1, None] >= bb[:, 2])
+            & (lo[sl, 2, None] <= bb[:, 4])
+        )
+        i, j = np.nonzero(near)
+        segs.append(i + a)
+        blds.append(j)
+    seg, b = np.concatenate(segs), np.concatenate(blds)
+    block = max(1, _PAIR_BLOCK // (4 * (cs.bldg_max_edges + 2) ** 2))
+    for a in range(0, seg.shape[0], block):
+        s, q = seg[a : a + block], b[a : a + block]
+        h, frac = _building_pairs(cs, p0, d, s, q)
+        hit[s[h]] = True
+        # summed per segment in building order (pairs are sorted by segment, then building), as the kernel
+        inside += np.bincount(s, weights=np.where(h, frac, 0.0), minlength=N)
+    return hit, inside * np.linalg.norm(d, axis=-1)
+
+
 def uav_limit(values: np.ndarray, uav: int | None) -> np.ndarray:
     """One per-UAV limit of the CompiledScenario (``values`` (n_uav,)) for a rule: UAV ``uav``'s
     value (a 0-d array), or with ``uav=None`` every UAV's, shaped (n_uav, 1) to broadcast over
@@ -202,6 +295,41 @@ class Verdict:
         return int(self.free.shape[0])
 
 
+def _rings_of(poly: Any) -> list[np.ndarray]:
+    """The rings of a shapely polygon as (k, 2) arrays without the closing repeat."""
+    return [np.asarray(r.coords)[:-1, :2] for r in (poly.exterior, *poly.interiors)]
+
+
+def _edges_of(rings: list[list[np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    rows = [np.concatenate([r, np.roll(r, -1, axis=0)], axis=1) for rr in rings for r in rr]
+    start = np.concatenate([[0], np.cumsum([sum(len(r) for r in rr) for rr in rings])])
+    return np.concatenate(rows), start.astype(np.int64)
+
+
+def _footprint_polygons(sc: Scenario, margin: float) -> np.ndarray:
+    """The footprints as shapely polygons (an object array), buffered by ``margin`` when > 0
+    (mitred corners, which contain the exact offset)."""
+    import shapely
+
+    polys = [shapely.Polygon(r[0], holes=list(r[1:]) or None) for r in sc.buildings.footprints]
+    if margin:
+        polys = [shapely.buffer(p, margin, join_style="mitre") for p in polys]
+    out = np.empty(len(polys), dtype=object)
+    out[:] = polys
+    return out
+
+
+def _inflated_buildings(sc: Scenario, margin: float) -> dict[str, Any]:
+    """The building fields of a CompiledScenario with every footprint buffered by ``margin``
+    (:func:`_footprint_polygons`) and every roof raised by it."""
+    grown = _footprint_polygons(sc, margin)
+    rings = [_rings_of(g) for g in grown]
+    edges, start = _edges_of(rings)
+    box = np.array([[*g.bounds[0::2], *g.bounds[1::2]] for g in grown]).reshape(-1, 4)
+    box = np.concatenate([box, (sc.building_roofs + margin)[:, None]], axis=1)
+    return building_arrays(edges, start, box)
+
+
 class World:
     """Batched validity queries of one scenario (module docstring). ``scenario``: a Scenario or
     a built-in name / TOML path; ``margin``: obstacle inflation in world units (>= 0);
@@ -228,7 +356,10 @@ class World:
             for a in (radars, nofly):  # read-only like every CompiledScenario array: one kernel signature
                 a.setflags(write=False)
             cs = cs._replace(radars=radars, nofly=nofly, min_clearance=cs.min_clearance + margin)
+            if len(self.scenario.buildings):
+                cs = cs._replace(**_inflated_buildings(self.scenario, margin))
         self.compiled = cs
+        self._footprints: Any = None  # shapely polygons of cs's buildings, built by the first clearance query
 
     def _uav(self, uav: Any) -> int:
         n = self.scenario.n_uav
@@ -304,6 +435,7 @@ class World:
             flags[:, RADAR] = (radar_d2(cs, P, zero) < cs.radars[:, 2] ** 2).any(axis=-1)
         if cs.nofly.shape[0]:
             flags[:, NOFLY] = (nofly_d2(cs, P, zero) < cs.nofly[:, 2] ** 2).any(axis=-1)
+        flags[:, BUILDING] = building_hits(cs, P, zero)[0]
         flags[:, OUT_OF_MAP] = box_excess(cs, P) > 0
         return Verdict(np.asarray(~flags.any(axis=1)), _reasons(flags), flags)
 
@@ -328,6 +460,7 @@ class World:
             flags[:, RADAR] = (radar_d2(cs, A, d) < cs.radars[:, 2] ** 2).any(axis=-1)
         if cs.nofly.shape[0]:
             flags[:, NOFLY] = (nofly_d2(cs, A, d) < cs.nofly[:, 2] ** 2).any(axis=-1)
+        flags[:, BUILDING] = building_hits(cs, A, d)[0]
         flags[:, OUT_OF_MAP] = (box_excess(cs, A) > 0) | (box_excess(cs, B) > 0)
         terr = (terrain_gap(cs, A) > 0) | (terrain_gap(cs, B) > 0)
         if resolution is not None and N:
@@ -363,6 +496,40 @@ class World:
             inside = np.maximum(dr, dz)  # both <= 0: minus the depth to the nearest face
             dist = np.where((dr <= 0) & (dz <= 0), inside, outside)
             out = np.minimum(out, dist.min(axis=1))
+        if cs.bldg_box.shape[0]:
+            out = np.minimum(out, self._building_clearance(P))
         box = self.scenario.box
         face = np.minimum(P - box[:, 0], box[:, 1] - P).min(axis=1)
         return np.minimum(out, face)
+
+    def _building_clearance(self, P: np.ndarray) -> np.ndarray:
+        """(N,) signed distance of points P (N, 3) to the nearest building prism: outside, the
+        Euclidean distance (horizontal distance to the footprint by shapely, height above the roof);
+        inside (the even-odd rule and z <= roof, as the verdicts), minus the distance to the nearest
+        wall or to the roof, whichever is closer."""
+        import shapely
+
+        cs = self.compiled
+        if self._footprints is None:
+            self._footprints = _footprint_polygons(self.scenario, self.margin)
+        polys = self._footprints
+        bb = cs.bldg_box
+        out = np.full(P.shape[0], np.inf)
+        step = max(1, _PAIR_BLOCK // (8 * bb.shape[0]))
+        zero = np.zeros_like(P)
+        for a in range(0, P.shape[0], step):  # blocks of points (memory)
+            Q = P[a : a + step]
+            dh = shapely.distance(shapely.points(Q[:, :2])[:, None], polys[None, :])  # (n, n_bldg), 0 inside
+            dz = Q[:, 2:3] - bb[:, 4]
+            dist = np.hypot(dh, np.maximum(dz, 0.0))
+            near = (
+                (bb[:, 0] <= Q[:, :1]) & (Q[:, :1] <= bb[:, 1]) & (bb[:, 2] <= Q[:, 1:2]) & (Q[:, 1:2] <= bb[:, 3])
+            ) & (dz <= 0.0)
+            i, j = np.nonzero(near)
+            if i.size:  # the verdicts' own rule decides inside; then minus the nearest wall or the roof
+                h = _building_pairs(cs, Q, zero[a : a + step], i, j)[0]
+                i, j = i[h], j[h]
+                wall = shapely.distance(shapely.points(Q[i, :2]), shapely.boundary(polys[j]))
+                dist[i, j] = -np.minimum(wall, -dz[i, j])
+            out[a : a + step] = dist.min(axis=1)
+        return out
