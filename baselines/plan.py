@@ -45,16 +45,29 @@ from baselines.cliargs import bounded_int, describe, nonnegative_int, out_dir_pr
 
 #: Exit status of a planner that found no path for some UAV (result.json then has ``found: false``).
 NOT_FOUND = 3
+#: planners budgeted by their grid, not by --time-limit (baselines.planners.grid)
+GRID_PLANNERS = ("astar",)
 # the paper's symbol of each cost term (uavplan_env.TERMS), for the printed tables
 SYMBOL = {"path": "J_path", "height": "J_height", "curve": "J_curve", "threat": "J_o", "collision": "J_m"}
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
-        "plan", help="plan one scenario with one optimizer; write result.json and PNGs", description=describe(__doc__)
+        "plan",
+        help="plan one scenario with one optimizer or classical planner; write result.json and PNGs",
+        description=describe(__doc__),
     )
     p.add_argument("--scenario", default="paper-single", help="built-in name or TOML path (default paper-single)")
-    p.add_argument("--algorithm", default="sdscho", help="optimizer name (see optimizers.available()) or 'straight'")
+    from baselines.planners import PLANNERS
+    from optimizers import available
+    from optimizers.registry import OPTIONAL
+
+    p.add_argument(
+        "--algorithm",
+        default="sdscho",
+        help=f"an optimizer ({', '.join(n for n in available() if n not in OPTIONAL)}; {', '.join(OPTIONAL)} with their extras), a classical "
+        f"planner ({', '.join(PLANNERS)}; extra ompl) or 'straight' (default sdscho)",
+    )
     p.add_argument("--seed", type=nonnegative_int, default=0, help="random seed, an integer >= 0 (default 0)")
     p.add_argument("--pop-size", type=bounded_int("pop_size"), default=30, help="population size (default 30)")
     p.add_argument(
@@ -92,7 +105,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="also write plan.html: an interactive 3-D view (self-contained; needs uavplan[viz])",
     )
     p.add_argument(
-        "--time-limit", type=float, default=1.0, help="planners only: wall seconds of planning per UAV, > 0 (default 1)"
+        "--time-limit",
+        type=float,
+        default=1.0,
+        help="sampling planners only: wall seconds of planning per UAV, > 0 (default 1); astar has no time "
+        "limit: its grid search runs to completion, its time set by --resolution",
     )
     p.add_argument("--objective", default="length", help="planners only: length | cost (default length)")
     p.add_argument(
@@ -109,6 +126,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="print nothing but errors (implies --no-progress)")
     p.set_defaults(func=run)
     return p
+
+
+def planner_budget(args) -> str:
+    """How a planner run is budgeted, for the line printed before it: ``"2 s each"`` (wall seconds
+    per UAV) for the sampling planners; the grid's resolution for ``astar``, which has no time limit."""
+    if args.algorithm in GRID_PLANNERS:
+        return f"grid resolution {args.resolution:g}, no time limit (the grid search runs to completion)"
+    return f"{args.time_limit:g} s each"
 
 
 def _fmt(v: float) -> str:
@@ -305,7 +330,7 @@ def run(args) -> int:
         W = refs["straight"]
         nfev, nit = 1, 0
     elif planners.is_planner(args.algorithm):
-        say(f"{args.algorithm}: planning {sc.n_uav} UAV(s), {args.time_limit:g} s each, objective {args.objective}")
+        say(f"{args.algorithm}: planning {sc.n_uav} UAV(s), {planner_budget(args)}, objective {args.objective}")
         planned = planners.plan(
             args.algorithm,
             sc,

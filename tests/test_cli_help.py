@@ -40,3 +40,35 @@ def test_versus_help_states_its_own_defaults(capsys: pytest.CaptureFixture[str])
         main(["bench", "versus", "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert "(default 3)" in text and "matched to --budget" in text and "(default 500)" not in text
+
+
+def _help(cmd: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    with pytest.raises(SystemExit):
+        main([*cmd, "--help"])
+    return " ".join(capsys.readouterr().out.split())  # argparse's line wrapping undone
+
+
+def test_plan_help_lists_the_planners_beside_the_optimizers(capsys: pytest.CaptureFixture[str]) -> None:
+    import optimizers
+    from baselines.planners import PLANNERS
+
+    assert "one optimizer or classical planner" in _help([], capsys)
+    text = _help(["plan"], capsys)
+    algorithm = text.split("--algorithm ALGORITHM ", 2)[-1].split(" --seed")[0]
+    for name in [*optimizers.available(), *PLANNERS, "pycma", "ngopt", "straight"]:
+        assert name in algorithm, name
+
+
+def test_plan_help_says_how_astar_is_budgeted(capsys: pytest.CaptureFixture[str]) -> None:
+    text = _help(["plan"], capsys)
+    assert "astar has no time limit" in text.split("--time-limit TIME_LIMIT ", 2)[-1]
+
+
+def test_astar_reports_its_grid_budget_not_a_time_limit() -> None:
+    from argparse import Namespace
+
+    from baselines.plan import planner_budget
+
+    line = planner_budget(Namespace(algorithm="astar", resolution=5.0, time_limit=3.0))
+    assert "s each" not in line and "no time limit" in line and "resolution 5" in line
+    assert planner_budget(Namespace(algorithm="rrtstar", resolution=5.0, time_limit=3.0)) == "3 s each"

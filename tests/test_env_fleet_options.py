@@ -64,6 +64,24 @@ def test_pettingzoo_checkers_pass_with_fleets_of_one_to_all(options):
     render_test(mod.env)
 
 
+@pytest.mark.filterwarnings(ABSENT_AGENTS)
+@pytest.mark.parametrize(
+    "options",
+    [{}, pytest.param({"fleet_size": (2, 3), "teammate_radius": 25.0, "agent_id": True}, marks=pytest.mark.slow)],
+)
+def test_pettingzoo_checkers_pass_on_the_one_shot_fleet_but_max_cycles_test_is_for_sequential_envs(options):
+    """docs/envs.md: every checker but ``max_cycles_test`` passes on the one-shot fleet env; that one
+    asserts an episode lasts ``max_cycles`` steps, and a one-shot episode is one step."""
+    mod = module(one_shot=True, **options)
+    parallel_api_test(mod.parallel_env(), num_cycles=20)
+    api_test(mod.env(), num_cycles=20)
+    seed_test(mod.env, num_cycles=20)
+    parallel_seed_test(mod.parallel_env, num_cycles=20)
+    render_test(mod.env)
+    with pytest.raises(AssertionError):
+        max_cycles_test(mod)
+
+
 def test_max_cycles_truncates_and_the_return_is_minus_the_completed_fleet_cost():
     env = multi_uav_v0.parallel_env(n_waypoints=K, max_cycles=2)
     env.reset(seed=0)

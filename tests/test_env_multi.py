@@ -62,6 +62,19 @@ def test_pettingzoo_registry_makes_both_variants():
     assert isinstance(aec, pettingzoo.AECEnv)
 
 
+@pytest.mark.parametrize("env_id", ["uavplan/MultiUAVPath-v0", "uavplan/MultiUAVPathOneShot-v0"])
+def test_gym_make_of_a_fleet_id_says_it_is_a_pettingzoo_env(env_id):
+    import gymnasium as gym
+
+    from uavplan_env.errors import EnvConfigError
+
+    with pytest.raises(EnvConfigError, match=r"PettingZoo envs.*multi_uav_v0\.parallel_env.*uavplan_env\.make"):
+        gym.make(env_id)
+    from uavplan_env.registration import make
+
+    assert make(env_id, n_waypoints=K).one_shot == env_id.endswith("OneShot-v0")
+
+
 def test_agents_and_cached_spaces():
     env = multi_uav_v0.parallel_env(n_waypoints=K)
     assert env.possible_agents == ["uav_0", "uav_1", "uav_2"]

@@ -18,7 +18,9 @@ package first (the form for remote workers, e.g. RLlib env runners, that did not
 
 PettingZoo (``pettingzoo.make("parallel" | "aec", id)``, when the installed PettingZoo has a
 registry): the fleet ids, entry points in :mod:`uavplan_env.multi_uav_v0`. They are *not*
-Gymnasium ids: ``gym.make`` and rl-zoo3 cannot build them. :func:`make` builds any id.
+Gymnasium envs: Gymnasium's registry holds them only as pointers, so ``gym.make`` of a fleet id
+raises one :class:`~uavplan_env.errors.EnvConfigError` saying how to build it
+(:func:`pettingzoo_only`) instead of "Did you mean: UAVPath?". :func:`make` builds any id.
 
 Entry points are strings, so importing ``uavplan_env`` imports no env module; and PettingZoo is
 not imported either: when it is not loaded yet, the fleet ids are registered by a one-shot import
@@ -36,7 +38,7 @@ from typing import Any
 
 import gymnasium
 
-__all__ = ["FAMILIES", "FLEET", "SINGLE", "Family", "family_of", "make", "register_envs"]
+__all__ = ["FAMILIES", "FLEET", "SINGLE", "Family", "family_of", "make", "pettingzoo_only", "register_envs"]
 
 
 @dataclass(frozen=True)
@@ -94,6 +96,18 @@ def make(env_id: str, **kwargs: Any) -> Any:
     return multi_uav_v0.parallel_env(**{**kwargs, **_PETTINGZOO_KWARGS[env_id]})
 
 
+def pettingzoo_only(**kwargs: Any) -> Any:
+    """Gymnasium's entry point of a fleet id: it is a PettingZoo env, so ``gym.make`` ends here in
+    one error saying how to build it (``uavplan_env.make`` or ``multi_uav_v0.parallel_env``)."""
+    from uavplan_env.errors import EnvConfigError
+
+    raise EnvConfigError(
+        "the fleet ids (" + ", ".join(FLEET.ids) + ") are PettingZoo envs, not Gymnasium ones: build them with "
+        "uavplan_env.multi_uav_v0.parallel_env() (one_shot=True for the one-shot id), "
+        "pettingzoo's parallel registry, or uavplan_env.make(env_id); gym.make builds " + " and ".join(SINGLE.ids)
+    )
+
+
 def register_envs() -> None:
     """Register every id above that is not registered yet (so a second call changes nothing).
 
@@ -103,6 +117,9 @@ def register_envs() -> None:
     for env_id, (entry_point, vector_entry_point) in _GYM_ENTRY_POINTS.items():
         if env_id not in gymnasium.registry:
             gymnasium.register(id=env_id, entry_point=entry_point, vector_entry_point=vector_entry_point)
+    for env_id in FLEET.ids:  # pointers only: gym.make of them says how to build the PettingZoo env
+        if env_id not in gymnasium.registry:
+            gymnasium.register(id=env_id, entry_point="uavplan_env.registration:pettingzoo_only")
     if "pettingzoo" in sys.modules:
         _register_pettingzoo(sys.modules["pettingzoo"])
     elif not any(isinstance(f, _PettingZooHook) for f in sys.meta_path):
