@@ -72,3 +72,29 @@ def test_astar_reports_its_grid_budget_not_a_time_limit() -> None:
     line = planner_budget(Namespace(algorithm="astar", resolution=5.0, time_limit=3.0))
     assert "s each" not in line and "no time limit" in line and "resolution 5" in line
     assert planner_budget(Namespace(algorithm="rrtstar", resolution=5.0, time_limit=3.0)) == "3 s each"
+
+
+def test_compile_notices_go_to_the_stderr_of_the_call(capsys: pytest.CaptureFixture[str]) -> None:
+    """The default stream of ``compile_notice`` is the stderr current at the call, not the one at
+    import (pytest's capture of an earlier test, closed by now)."""
+    import io
+    import sys
+
+    from uavplan_env import warmup
+
+    if not warmup.numba_available():
+        pytest.skip("numba disabled")
+    import numba
+
+    @numba.njit
+    def fresh(x):
+        return x + 1
+
+    swapped = io.StringIO()
+    old, sys.stderr = sys.stderr, swapped
+    try:
+        with warmup.compile_notice():
+            fresh(1)
+    finally:
+        sys.stderr = old
+    assert "compiling numba kernels" in swapped.getvalue()

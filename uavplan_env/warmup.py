@@ -46,6 +46,10 @@ class CompileLog:
     seconds: float = 0.0
 
 
+#: ``sys.stderr`` when this module was imported, the default ``file`` of :func:`compile_notice`, which
+#: stands for the stderr current at the call (a stream bound at import may be closed by then).
+_IMPORT_STDERR = sys.stderr
+
 #: The open :func:`compile_notice` blocks, innermost last: only the innermost one reports.
 _OPEN: list[object] = []
 
@@ -58,6 +62,8 @@ def compile_notice(file: IO[str] | None = sys.stderr, enabled: bool = True) -> I
     cache) or when ``enabled`` is False or ``file`` None; the :class:`CompileLog` is filled either
     way. Blocks nest: a compile is reported by the innermost reporting block only."""
     log = CompileLog()
+    if file is _IMPORT_STDERR:  # the default: the stderr of this call (a test or a redirect may have swapped it)
+        file = sys.stderr
     if not numba_available():
         yield log
         return
