@@ -15,7 +15,8 @@ every random number from the optimizer's ``numpy.random.Generator`` (no global s
   ``4 + floor(3 ln dim)``), initial mean ``x0`` and step ``sigma0`` exactly as for ``cmaes``
   (:func:`optimizers.cmaes.unit_start`; default the box centre and 0.3 of the width). Sampling
   uses pycma's ``randn`` option fed by our Generator (``seed=nan``: pycma leaves numpy's global
-  generator alone). pycma's own termination criteria end a run (its ``maxiter``/``maxfevals`` are
+  generator alone). A warm start (``init``) is evaluated first and the first mean is its best row,
+  as for ``cmaes`` (:func:`optimizers.cmaes.evaluate_start`). pycma's own termination criteria end a run (its ``maxiter``/``maxfevals`` are
   switched off; ours apply); ``restarts=N`` starts a new ``CMAEvolutionStrategy`` with ``popsize``
   times ``incpopsize`` and a uniformly drawn mean, the same IPOP rule as ``cmaes``. A truncated
   last generation (fewer evaluations left than ``popsize``) hands out only what remains and is
@@ -28,6 +29,8 @@ every random number from the optimizer's ``numpy.random.Generator`` (no global s
   batch and tells each. NGOpt picks its sub-optimizer from the dimension, budget and
   ``num_workers`` (at 90-D, budget 15,000 and 30 workers: CMA); ``opt.selected`` names it. The
   parametrization's ``random_state`` is a ``numpy.random.RandomState`` seeded from our Generator.
+  A warm start (``init``) is handed to NGOpt's ``suggest`` before the first ask: its rows are the
+  first candidates asked and evaluated.
 """
 
 from __future__ import annotations
@@ -42,7 +45,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from optimizers.base import Optimizer
-from optimizers.cmaes import check_cma_params, one_blas_thread, restart_limit, unit_start
+from optimizers.cmaes import check_cma_params, evaluate_start, one_blas_thread, restart_limit, unit_start
 from optimizers.registry import OPTIONAL, MissingLibraryError
 
 __all__ = ["PyCMA", "NGOpt"]
@@ -156,9 +159,10 @@ class PyCMA(_UnitBoxAdapter):
         lam = self.pop_size
         restarts = restart_limit(self)
         run = 0
+        warm = yield from evaluate_start(self)
         while True:
             start_evals = self.nfev
-            es = self._strategy(lam, unit_start(self, run))
+            es = self._strategy(lam, unit_start(self, run, warm))
             reason = None
             while self.nit < self.max_iter:
                 k = self._batch(lam)
@@ -209,12 +213,19 @@ class NGOpt(_UnitBoxAdapter):
             warnings.simplefilter("ignore")
             opt = ng.optimizers.NGOpt(parametrization=param, budget=self.budget, num_workers=self.pop_size)
             self.selected = type(opt.optim).__name__ if hasattr(opt, "optim") else None
+            if self.init is not None:  # the starts first: NGOpt's suggest() hands them out on its next asks
+                for row in (self.init - self.lower) / (self.upper - self.lower):
+                    opt.suggest(np.clip(row, 0.0, 1.0))
             while self.nit < self.max_iter:
                 k = self._batch(self.pop_size)
                 if k <= 0:
                     return
                 cands = [opt.ask() for _ in range(k)]
-                f = yield self._to_box(np.array([c.value for c in cands], dtype=float))
+                X = self._to_box(np.array([c.value for c in cands], dtype=float))
+                if self.nit == 0 and self.init is not None:  # the suggested starts, exactly (not via the unit box)
+                    m = min(len(self.init), k)
+                    X[:m] = self.init[:m]
+                f = yield X
                 for c, v in zip(cands, f, strict=True):
                     opt.tell(c, float(v) if np.isfinite(v) else float(np.finfo(float).max))
                 self._end_iteration()

@@ -150,7 +150,7 @@ class ArithmeticFamily(Optimizer):
 
         blocks = row_blocks(n, bool(p["sequential"]))
 
-        X = self._uniform(n)
+        X = self._start(self._uniform(n))
         F = (yield X).copy()
         k = int(np.argmin(F))
         best, best_f = X[k].copy(), float(F[k])

@@ -40,6 +40,16 @@ Non-finite fitness (NaN, +inf, -inf) is treated as the worst possible value, ``+
 never recorded as the best and always loses a comparison. When no evaluation is finite,
 ``best_x`` is the FIRST candidate evaluated (``best_f`` stays ``+inf``), so a run always has a
 point to report.
+
+Starts (warm starts). ``init`` is an ``(k, dim)`` array (or one ``(dim,)`` point) of starting
+points, ``1 <= k <= pop_size``, finite and inside ``[lower, upper]`` (a point outside the box is
+refused, not clipped: clip it yourself when that is what you mean). The algorithm draws its
+initial population as it always does (the same random numbers, so a run with a start consumes
+the stream exactly as one without) and its first ``k`` rows are then replaced by ``init``
+(:meth:`Optimizer._start`); CMA-ES and the library adapters, which have no initial population,
+evaluate ``init`` first and start their search from it (their docstrings). Every start is
+evaluated, so ``best_f <= min f(init)``: a start at the optimum is kept. Without ``init`` every
+algorithm is unchanged, number for number.
 """
 
 from __future__ import annotations
@@ -49,7 +59,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-__all__ = ["DEFAULT_MAX_ITER", "Optimizer", "as_bounds", "as_generator"]
+__all__ = ["DEFAULT_MAX_ITER", "Optimizer", "as_bounds", "as_generator", "as_start"]
 
 DEFAULT_MAX_ITER = 500  # main-loop iterations when the caller sets neither max_iter nor max_evals
 
@@ -120,6 +130,42 @@ def as_bounds(lower: Any, upper: Any, dim: int | None = None) -> tuple[np.ndarra
     return lo, hi
 
 
+def as_start(init: Any, lower: np.ndarray, upper: np.ndarray, pop_size: int, name: str = "init") -> np.ndarray | None:
+    """Validate starting points: None, or a ``(k, dim)`` float64 copy of ``init`` (a ``(dim,)`` point is
+    one row). Raises :class:`optimizers.errors.ArgumentError` naming ``name`` for a wrong shape, more
+    than ``pop_size`` rows, a non-finite value or a point outside ``[lower, upper]`` (refused, not clipped).
+    """
+    from optimizers.errors import ArgumentError
+
+    if init is None:
+        return None
+    dim = lower.size
+    try:
+        X = np.array(init, dtype=float)
+    except (TypeError, ValueError):
+        raise ArgumentError(f"{name} must be a ({dim},) point or a (k, {dim}) array of numbers, got {init!r}") from None
+    if X.ndim == 1:
+        X = X[None]
+    if X.ndim != 2 or X.shape[1] != dim or X.shape[0] < 1:
+        raise ArgumentError(
+            f"{name} must be a ({dim},) point or a (k, {dim}) array with k >= 1, got shape {np.shape(init)}"
+        )
+    if X.shape[0] > pop_size:
+        raise ArgumentError(f"{name} has {X.shape[0]} rows; allowed: at most pop_size = {pop_size}")
+    bad = ~np.isfinite(X)
+    if bad.any():
+        i, j = (int(v) for v in np.argwhere(bad)[0])
+        raise ArgumentError(f"{name} must be finite; row {i}, coordinate {j} is {X[i, j]}")
+    out = (X < lower) | (X > upper)
+    if out.any():
+        i, j = (int(v) for v in np.argwhere(out)[0])
+        raise ArgumentError(
+            f"{name} must lie inside [lower, upper] (points outside are refused, not clipped); row {i}, "
+            f"coordinate {j} is {X[i, j]}, allowed [{lower[j]}, {upper[j]}]"
+        )
+    return X
+
+
 class Optimizer:
     """Base class: a population metaheuristic minimising a batched objective on a box.
 
@@ -138,6 +184,8 @@ class Optimizer:
         Hard budget of objective evaluations (rows told); never exceeded.
     dim : int, optional
         Required when both bounds are scalars.
+    init : array_like (k, dim) or (dim,), optional
+        Starting points, ``k <= pop_size`` (module docstring, "Starts"); None: the algorithm's own start.
     **params
         Algorithm constants overriding ``default_params`` (unknown names raise ``TypeError``).
 
@@ -168,6 +216,7 @@ class Optimizer:
         seed: int | np.random.Generator | None = None,
         max_evals: int | None = None,
         dim: int | None = None,
+        init: Any = None,
         **params: Any,
     ) -> None:
         self.lower, self.upper = as_bounds(lower, upper, dim)
@@ -186,6 +235,7 @@ class Optimizer:
         ):
             raise ValueError(f"max_evals must be an integer >= 1 or None, got {max_evals!r}")
         self.pop_size = int(pop_size)
+        self.init = as_start(init, self.lower, self.upper, self.pop_size)
         self.max_evals = None if max_evals is None else int(max_evals)
         self.rng = as_generator(seed)
         unknown = sorted(set(params) - set(self.default_params))
@@ -328,6 +378,13 @@ class Optimizer:
         self.nit += 1
         self.history.append(self.best_f)
         self.history_nfev.append(self.nfev)
+
+    def _start(self, X: np.ndarray) -> np.ndarray:
+        """The initial population ``X`` (n, dim), drawn by the algorithm, with its first ``k`` rows
+        replaced by ``init`` (in place; unchanged without ``init``)."""
+        if self.init is not None:
+            X[: len(self.init)] = self.init
+        return X
 
     def _uniform(self, n: int, lower: np.ndarray | None = None, upper: np.ndarray | None = None) -> np.ndarray:
         """``(n, dim)`` uniform draws in ``[lower, upper)`` (the search box by default)."""

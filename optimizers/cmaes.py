@@ -52,6 +52,14 @@ Defaults: ``x0`` = the box centre (or a ``(dim,)`` point in the box in the origi
 ``"random"``: uniform in the box), ``sigma0 = 0.3`` in units of the box width (0.3 of every
 coordinate's range).
 
+**Warm starts** (``init``, :mod:`optimizers.base`; ``optimizers.minimize(..., x0=point)`` passes the
+point as ``init``). The starting points are evaluated first, in one batch of ``k`` rows that counts
+in ``nfev`` but is not a generation (so ``best_f <= min f(init)``), and the first run's mean is
+the best of them (the ``x0`` parameter, when also given, wins: it is the mean and ``init`` only
+evaluated), with the given ``sigma0``. Restarts after a warm start follow the IPOP rule below
+unchanged: a uniform mean, ``sigma0``, ``lambda`` times ``incpopsize``. A refinement that must stay
+near its start therefore sets ``restarts=0`` and a small ``sigma0`` (0.01-0.1 of the box).
+
 **Termination and restarts.** After each generation the run stops on pycma's criteria with its
 default thresholds: ``tolfun`` (range of this generation's values and of the best values of the
 last ``10 + ceil(30 n / lambda)`` generations below 1e-11), ``tolfunhist`` (that history's range
@@ -84,7 +92,15 @@ import numpy as np
 
 from optimizers.base import Optimizer
 
-__all__ = ["CMAES", "CMAParameters", "check_cma_params", "linquad_transform", "restart_limit", "unit_start"]
+__all__ = [
+    "CMAES",
+    "CMAParameters",
+    "check_cma_params",
+    "evaluate_start",
+    "linquad_transform",
+    "restart_limit",
+    "unit_start",
+]
 
 MAXSTD_BOUNDRANGE = 1.0 / 3.0  # pycma's maxstd_boundrange: a std above 1/3 of the range is capped
 _BLAS: list[Any] = []  # the threadpoolctl controller, made on first use
@@ -300,11 +316,24 @@ def restart_limit(opt: Optimizer) -> float:
     return math.inf if opt.budget_driven else 0
 
 
-def unit_start(opt: Optimizer, restart: int) -> np.ndarray:
-    """The initial mean on the unit box: ``x0`` rescaled (start 0), uniform in the box (restarts, 'random')."""
+def evaluate_start(opt: Optimizer) -> Generator[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Evaluate the starting points ``opt.init`` in one batch before the first generation and return
+    the best of them (the first on ties), None without ``init``. Not a generation: ``nit`` and
+    ``history`` are unchanged, ``nfev`` counts the rows."""
+    if opt.init is None:
+        return None
+    f = yield opt.init.copy()
+    return opt.init[int(np.argmin(f))].copy()
+
+
+def unit_start(opt: Optimizer, restart: int, warm: np.ndarray | None = None) -> np.ndarray:
+    """The initial mean on the unit box: ``x0`` rescaled (start 0), else the best starting point
+    ``warm`` (start 0), else the centre; uniform in the box for restarts and ``x0='random'``."""
     x0 = opt.params["x0"]
     if restart > 0 or (isinstance(x0, str) and x0 == "random"):
         return opt.rng.random(opt.dim)
+    if x0 is None and warm is not None:
+        return (warm - opt.lower) / (opt.upper - opt.lower)
     if x0 is None:
         return np.full(opt.dim, 0.5)
     x = np.broadcast_to(np.asarray(x0, dtype=float), (opt.dim,))
@@ -356,9 +385,10 @@ class CMAES(Optimizer):
         lam = self.pop_size
         restarts = restart_limit(self)
         run = 0
+        warm = yield from evaluate_start(self)
         while True:
             start_evals = self.nfev
-            reason = yield from self._one_run(lam, unit_start(self, run))
+            reason = yield from self._one_run(lam, unit_start(self, run, warm))
             self.restart_log.append({"pop_size": lam, "evaluations": self.nfev - start_evals, "reason": reason})
             if reason is None:  # budget or max_iter reached: the whole run is over
                 return

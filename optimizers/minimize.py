@@ -26,6 +26,8 @@ def minimize(
     max_evals: int | None = None,
     callback: Callable[[Optimizer], Any] | None = None,
     dim: int | None = None,
+    x0: Any = None,
+    init: Any = None,
     **params: Any,
 ) -> OptimizeResult:
     """Minimise a batched ``objective`` over the box ``[lower, upper]``.
@@ -50,6 +52,15 @@ def minimize(
         Hard budget of objective evaluations; never exceeded.
     callback : callable, optional
         ``callback(opt)`` after each completed iteration; returning True stops the run.
+    x0 : (dim,) array_like, optional
+        A starting point: the first row of the starting points (before ``init``'s rows). Every
+        algorithm evaluates it, so ``fun <= objective(x0)``; CMA-ES and pycma also start their
+        mean there (:mod:`optimizers.cmaes`, "Warm starts"). The string ``"random"`` is CMA-ES's
+        ``x0`` parameter (a uniform mean), passed on as before.
+    init : (k, dim) array_like, optional
+        Starting points completed by the algorithm's own sampling (:mod:`optimizers.base`,
+        "Starts"); with ``x0``, ``1 + k <= pop_size``. Points must be finite and inside the box
+        (refused with :class:`optimizers.errors.ArgumentError` otherwise, never clipped).
     **params
         Algorithm constants (see each algorithm's ``default_params``).
 
@@ -63,8 +74,36 @@ def minimize(
         "callback") and ``message``. When no evaluation was finite, ``x`` is the first candidate
         evaluated, ``fun`` is +inf and ``message`` says so.
     """
+    if isinstance(x0, str):  # CMA-ES's x0="random": a parameter, not a point
+        params["x0"] = x0
+    elif x0 is not None:
+        from optimizers.errors import ArgumentError
+
+        try:
+            point = np.asarray(x0, dtype=float)
+        except (TypeError, ValueError):
+            raise ArgumentError(f"x0 must be a point of dim numbers, got {x0!r}") from None
+        if point.ndim != 1:
+            raise ArgumentError(f"x0 must be a (dim,) point, got shape {point.shape}")
+        if init is not None:
+            try:
+                point = np.vstack([point[None], np.atleast_2d(np.asarray(init, dtype=float))])
+            except (TypeError, ValueError):
+                raise ArgumentError(
+                    f"init must be a (k, {point.size}) array to follow x0 ({point.size} numbers), got shape {np.shape(init)}"
+                ) from None
+        init = point
     opt = create(
-        algorithm, lower, upper, pop_size=pop_size, max_iter=max_iter, seed=seed, max_evals=max_evals, dim=dim, **params
+        algorithm,
+        lower,
+        upper,
+        pop_size=pop_size,
+        max_iter=max_iter,
+        seed=seed,
+        max_evals=max_evals,
+        dim=dim,
+        init=init,
+        **params,
     )
     start = time.perf_counter()
     stopped = False

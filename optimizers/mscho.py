@@ -70,7 +70,7 @@ class MSCHO(Optimizer):
         lb2, ub2 = lower.copy(), upper.copy()
         second = np.zeros(D)
 
-        X = self._uniform(N)
+        X = self._start(self._uniform(N))
         f = yield X
         M, fM = X.copy(), f.copy()  # memorized local optima
         g = M[int(np.argmin(fM))].copy()

@@ -75,7 +75,7 @@ class PSO(Optimizer):
         n, d, t_max = self.pop_size, self.dim, self.max_iter
         lo, hi = self.lower, self.upper
 
-        X = self._uniform(n)
+        X = self._start(self._uniform(n))
         V = np.zeros((n, d))
         pbest = X.copy()
         pbest_f = np.full(n, np.inf)

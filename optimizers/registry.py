@@ -95,9 +95,11 @@ def create(
     seed: int | np.random.Generator | None = None,
     max_evals: int | None = None,
     dim: int | None = None,
+    init: Any = None,
     **params: Any,
 ) -> Optimizer:
-    """Instantiate algorithm ``name``; see :class:`optimizers.base.Optimizer` for the arguments."""
+    """Instantiate algorithm ``name``; see :class:`optimizers.base.Optimizer` for the arguments
+    (``init``: starting points (k, dim), k <= pop_size, the module docstring of :mod:`optimizers.base`)."""
     return get(name)(
-        lower, upper, pop_size=pop_size, max_iter=max_iter, seed=seed, max_evals=max_evals, dim=dim, **params
+        lower, upper, pop_size=pop_size, max_iter=max_iter, seed=seed, max_evals=max_evals, dim=dim, init=init, **params
     )

@@ -273,7 +273,7 @@ class SCHO(Optimizer):
         lb2, ub2 = lower.copy(), upper.copy()
         second = np.zeros(D)
 
-        X = self._uniform(N)
+        X = self._start(self._uniform(N))
         f = yield X
         k = int(np.argmin(f))
         best, best_f = X[k].copy(), f[k]

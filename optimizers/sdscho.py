@@ -182,6 +182,7 @@ class SDSCHO(SCHO):
             X = lower + circle_map_population(rng.random(D), N) * width
         else:
             X = self._uniform(N)
+        X = self._start(X)
         f = yield X
         k = int(np.argmin(f))
         best, best_f = X[k].copy(), f[k]

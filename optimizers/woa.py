@@ -48,7 +48,7 @@ class WOA(Optimizer):
         lo, hi = self.lower, self.upper
         cols = np.arange(d)
 
-        X = self._uniform(n)
+        X = self._start(self._uniform(n))
         leader: np.ndarray | None = None
         leader_f = np.inf
         for t in range(t_max):
