@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from baselines.bench.backends import open_backend
-from baselines.bench.spec import BenchError, RunSpec, code_version, derive_seed
+from baselines.bench.spec import BenchError, RunSpec, code_version, derive_seed, machine_state
 from baselines.bench.store import COMMON_COLUMNS, META, Store, read_results
 
 __all__ = ["Plan", "run_benchmark", "run_report", "parse_names", "make_specs", "common_fingerprint", "render"]
@@ -170,6 +170,7 @@ def run_benchmark(args: Any) -> int:
             "fingerprint": fingerprint,
             "argv": list(sys.argv),
             "code": code_version(),
+            "machine": machine_state(),
         }
         frames = scenario_frames(plan.specs)
         if frames:  # the units (and georeference) of each scenario the sweep plans on

@@ -51,6 +51,21 @@ def run_key(task: str, algorithm: str, run: int) -> str:
     return f"{slug}-{stable_hash(task, algorithm, int(run)) & 0xFFFFFFFF:08x}"
 
 
+def machine_state() -> dict[str, Any]:
+    """The machine a sweep runs on, when it starts (or resumes): CPUs, the load average over 1, 5 and
+    15 minutes (``os.getloadavg``; None where the platform has none) and the UTC time. Wall times in
+    a summary are read against it (the header prints it)."""
+    import datetime
+    import os
+
+    try:
+        load: list[float] | None = [round(v, 2) for v in os.getloadavg()]
+    except (AttributeError, OSError):  # Windows; a platform without the counter
+        load = None
+    now = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+    return {"cpus": os.cpu_count(), "load_average": load, "utc": now}
+
+
 def code_version() -> dict[str, Any]:
     """Provenance of the numbers: ``source_hash`` (BLAKE2b of every .py/.toml file of
     :data:`CODE_PACKAGES`), and when git is available ``commit`` and ``dirty`` (uncommitted

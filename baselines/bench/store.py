@@ -220,7 +220,8 @@ class Store:
     @staticmethod
     @contextlib.contextmanager
     def lock(out: str | Path) -> Iterator[None]:
-        """Hold an exclusive lock on ``OUT/.lock`` (``filelock``) for the block; creates ``out``.
+        """Hold an exclusive lock on ``OUT/.lock`` (``filelock``) for the block; creates ``out``. The
+        file exists only while the lock is held.
 
         Raises :class:`BenchError` at once when another process holds it.
         """
@@ -241,6 +242,9 @@ class Store:
         try:
             yield
         finally:
+            # unlinked while still held, so --out keeps no empty .lock: a peer that opened the old
+            # file sees it unlinked when its flock succeeds and does not take it (filelock 4.7)
+            (out / LOCK).unlink(missing_ok=True)
             lock.release()
 
     @classmethod
@@ -305,7 +309,10 @@ class Store:
                 file=sys.stderr,
             )
         if now:
-            old.setdefault("resumes", []).append({"finished_before": len(self.finished), "code": now})
+            resume = {"finished_before": len(self.finished), "code": now}
+            if meta.get("machine"):
+                resume["machine"] = meta["machine"]
+            old.setdefault("resumes", []).append(resume)
             _atomic_write_bytes(self.out / META, (json.dumps(old, indent=2, sort_keys=True) + "\n").encode())
 
     def _recover(self) -> None:

@@ -39,11 +39,29 @@ def header(title: str, meta: dict[str, Any], rows: list[dict[str, str]]) -> str:
         "```",
         "",
         _code_line(meta),
+        _machine_line(meta),
         f"{len(rows)} runs; run time {fmt(secs.sum(), 4)} s summed over runs "
         f"(mean {fmt(secs.mean(), 3)} s per run, in the workers).",
         "",
     ]
     return "\n".join(lines) + "\n"
+
+
+def _machine_line(meta: dict[str, Any]) -> str:
+    """``Machine: 2 CPUs, load average 1.2, 0.8, 0.5 (1, 5, 15 min) at the start (UTC time)``, and at
+    each resume; "" for a sweep written before bench.json recorded it."""
+    states = [("start", meta.get("machine"))] + [("resume", r.get("machine")) for r in meta.get("resumes", [])]
+    parts = []
+    for when, m in states:
+        if not m:
+            continue
+        load = m.get("load_average")
+        shown = ", ".join(f"{v:.2f}" for v in load) + " (1, 5, 15 min)" if load else "not available"
+        parts.append(f"load average {shown} at the {when} ({m.get('utc', '?')})")
+    if not parts:
+        return ""
+    cpus = next((m.get("cpus") for _, m in states if m), None)
+    return f"Machine: {cpus} CPUs; " + "; ".join(parts) + ".\n"
 
 
 def _code_line(meta: dict[str, Any]) -> str:
