@@ -128,6 +128,20 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
+def planned_evaluations(args) -> int | None:
+    """The cost evaluations the optimizer run will spend, for the progress bar: ``--max-evals`` or
+    what ``--iterations`` of the algorithm's schedule need (``Optimizer.run_evaluations``: SDSCHO
+    spends up to 3 N per iteration), whichever ends the run first; None when the algorithm has no
+    fixed schedule (``cmaes``, the adapters) and no ``--max-evals`` (the bar then counts iterations)."""
+    import optimizers
+
+    cls = optimizers.get(args.algorithm)
+    full = cls.run_evaluations(args.iterations, args.pop_size, dict(cls.default_params))
+    if args.max_evals is None:
+        return full
+    return int(args.max_evals) if full is None else min(int(args.max_evals), full)
+
+
 def planner_budget(args) -> str:
     """How a planner run is budgeted, for the line printed before it: ``"2 s each"`` (wall seconds
     per UAV) for the sampling planners; the grid's resolution for ``astar``, which has no time limit."""
@@ -345,14 +359,19 @@ def run(args) -> int:
     else:
         import optimizers
 
+        evals = planned_evaluations(args)  # the bar counts evaluations when the run's total is known
         bar = progress_bar(
-            args.iterations, f"{args.algorithm} on {sc.name}", unit="it", enabled=not (args.no_progress or args.quiet)
+            evals or args.iterations,
+            f"{args.algorithm} on {sc.name}",
+            unit="evals" if evals else "it",
+            enabled=not (args.no_progress or args.quiet),
         )
 
         def callback(opt):
             history.append(float(opt.best_f))
-            bar.update(opt.nit - bar.n)
-            bar.set_postfix(best=f"{opt.best_f:.1f}", nfev=opt.nfev)
+            # the postfix before the update: a line printed by the update shows this iteration's values
+            bar.set_postfix(best=f"{opt.best_f:.1f}", **({"it": opt.nit} if evals else {"nfev": opt.nfev}))
+            bar.update((opt.nfev if evals else opt.nit) - bar.n)
 
         try:
             res = optimizers.minimize(

@@ -268,3 +268,25 @@ def test_line_progress_resumed_prints_only_the_quarters_left():
         "bench x: 6/8 run (75%)",
         "bench x: 8/8 run (100%)",
     ]
+
+
+def test_the_progress_lines_count_evaluations_and_end_at_the_spent_budget(tmp_path, capsys):
+    """Off a terminal the bar prints a line at each quarter; it counts cost evaluations (SDSCHO
+    spends 3 N per iteration after the first) and its last line is the run's own count, the one
+    result.json reports (the postfix used to lag one iteration behind: "nfev 8970" of 9,000)."""
+    import json
+    import re
+
+    args = _args(tmp_path, "--algorithm", "sdscho", "--pop-size", "4", "--iterations", "5", "--no-pictures")
+    args.no_progress = False
+    assert plan.planned_evaluations(args) == 4 + 4 * 3 * 4
+    assert plan.run(args) == 0
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("sdscho on paper-single:")]
+    spent = json.loads((tmp_path / "result.json").read_text())["evaluations"]
+    assert spent == 52 and lines and re.match(r"sdscho on paper-single: 52/52 evals \(100%\), .* it 5$", lines[-1])
+    args.max_evals, args.algorithm = 30, "pso"
+    assert plan.planned_evaluations(args) == 20  # 5 iterations of 4 end it before --max-evals
+    args.algorithm = "cmaes"
+    assert plan.planned_evaluations(args) == 30  # no fixed schedule: the budget
+    args.max_evals = None
+    assert plan.planned_evaluations(args) is None  # counts iterations
