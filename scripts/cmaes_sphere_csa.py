@@ -35,7 +35,14 @@ def finals(algorithm: str, seeds: int, seed0: int) -> np.ndarray:
     return np.array(
         [
             optimizers.minimize(
-                shifted_sphere, -HALF, HALF, dim=N, algorithm=algorithm, max_iter=10**6, max_evals=BUDGET, seed=seed0 + s
+                shifted_sphere,
+                -HALF,
+                HALF,
+                dim=N,
+                algorithm=algorithm,
+                max_iter=10**6,
+                max_evals=BUDGET,
+                seed=seed0 + s,
             ).fun
             for s in range(seeds)
         ]
