@@ -26,6 +26,7 @@ from baselines.cliargs import describe, out_dir_problem
 # command -> module providing add_parser(subparsers) and run(args) -> int
 COMMANDS = {
     "plan": "baselines.plan",
+    "scenario": "baselines.scenario_cli",
     "bench": "baselines.bench.cli",
     "train": "baselines.rl.cli_train",
     "evaluate": "baselines.rl.cli_evaluate",
@@ -67,7 +68,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _command(args: argparse.Namespace) -> str:
-    return " ".join(["uavplan", args.command] + ([args.bench_command] if getattr(args, "bench_command", None) else []))
+    sub = getattr(args, "bench_command", None) or getattr(args, "scenario_command", None)
+    return " ".join(["uavplan", args.command] + ([sub] if sub else []))
 
 
 def check_common(args: argparse.Namespace) -> str | None:

@@ -115,11 +115,15 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument(
         "--resolution",
         type=float,
-        default=1.0,
-        help="planners only: world units of terrain checks along a motion and of astar's grid (default 1)",
+        default=None,
+        help="planners only: world units of terrain checks along a motion and of astar's grid "
+        "(default 1; in a metric scenario its grid cell, else 1 %% of its span)",
     )
     p.add_argument(
-        "--margin", type=float, default=0.5, help="planners only: obstacle inflation, world units >= 0 (default 0.5)"
+        "--margin",
+        type=float,
+        default=None,
+        help="planners only: obstacle inflation, world units >= 0 (default 0.5; in a metric scenario half the resolution)",
     )
     p.add_argument("--no-pictures", action="store_true", help="do not write path.png and top.png")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -313,6 +317,7 @@ def _warm_up(args, sc, problem) -> None:
 
 
 def run(args) -> int:
+    from baselines.planners.base import default_scale
     from baselines.progress import progress_bar
     from uavplan_env import TERMS, render
     from uavplan_env.cost.calibration import reference_paths
@@ -459,8 +464,9 @@ def run(args) -> int:
         result["planner"] = {
             "time_limit": args.time_limit,
             "objective": args.objective,
-            "resolution": args.resolution,
-            "margin": args.margin,
+            # the values planned with: given, or the scenario's scale (PlannerSettings.for_scenario)
+            "resolution": args.resolution if args.resolution is not None else default_scale(sc)[0],
+            "margin": args.margin if args.margin is not None else default_scale(sc)[1],
             "found": planned.found,
             "info": planned.info,
         }

@@ -191,3 +191,18 @@ def test_a_start_below_the_raster_ground_and_conflicting_map_keys_are_refused(tm
         p.write_text(f"{extra}[terrain]\n{terrain}\n[[uav]]\n{ok}\n")
         with pytest.raises(ue.ScenarioError, match=match):
             ue.load_scenario(p)
+
+
+def test_the_real_ground_is_drawn_hill_shaded_from_the_north_west():
+    # LightSource lights slopes facing its sun (azimuth 315: north-west) brighter than slopes facing away
+    from uavplan_env.render.static import _shade, terrain_mesh
+
+    sc = ue.load_scenario("jacksboro-single")
+    X, Y, Z = terrain_mesh(sc, 200)
+    rgba = _shade(sc, Z)
+    assert rgba.shape == (*Z.shape, 4)
+    dzdy, dzdx = np.gradient(Z, Y[:, 0], X[0])
+    toward_sun = dzdx - dzdy  # normal (-dz/dx, -dz/dy, 1) . (west, north): ground falling to the north-west faces it
+    light = rgba[..., :3].mean(axis=-1)
+    steep = np.hypot(dzdx, dzdy) > 0.1
+    assert np.corrcoef(toward_sun[steep], light[steep])[0, 1] > 0.3

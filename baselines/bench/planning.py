@@ -66,8 +66,18 @@ def add_arguments(p: Any, default: list[str]) -> None:
     g = p.add_argument_group("classical planners (baselines.planners, extra ompl)")
     g.add_argument("--time-limit", type=float, default=1.0, help="planners: wall seconds per UAV (default 1)")
     g.add_argument("--objective", default="length", help="planners: length | cost (default length)")
-    g.add_argument("--resolution", type=float, default=1.0, help="planners: world units of checks and grid (default 1)")
-    g.add_argument("--margin", type=float, default=0.5, help="planners: obstacle inflation, world units (default 0.5)")
+    g.add_argument(
+        "--resolution",
+        type=float,
+        default=None,
+        help="planners: world units of checks and grid (default 1; metric scenarios: the grid cell)",
+    )
+    g.add_argument(
+        "--margin",
+        type=float,
+        default=None,
+        help="planners: obstacle inflation, world units (default 0.5; metric scenarios: half the resolution)",
+    )
 
 
 def split_algorithms(text: str | None) -> tuple[list[str], list[str]]:
@@ -95,8 +105,8 @@ def planner_options(args: Any, planner_names: list[str]) -> dict[str, Any]:
     opts = {
         "time_limit": float(args.time_limit),
         "objective": args.objective,
-        "resolution": float(args.resolution),
-        "margin": float(args.margin),
+        "resolution": None if args.resolution is None else float(args.resolution),
+        "margin": None if args.margin is None else float(args.margin),
     }
     try:
         PlannerSettings(**opts, seed=0)

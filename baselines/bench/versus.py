@@ -136,8 +136,18 @@ def add_arguments(p: Any) -> None:
     g = p.add_argument_group("classical planners (baselines.planners, extra ompl): their budget is wall time")
     g.add_argument("--time-limit", type=float, default=1.0, help="planners: wall seconds per UAV (default 1)")
     g.add_argument("--objective", default="length", help="planners: length | cost (default length)")
-    g.add_argument("--resolution", type=float, default=1.0, help="planners: world units of checks and grid (default 1)")
-    g.add_argument("--margin", type=float, default=0.5, help="planners: obstacle inflation, world units (default 0.5)")
+    g.add_argument(
+        "--resolution",
+        type=float,
+        default=None,
+        help="planners: world units of checks and grid (default 1; metric scenarios: the grid cell)",
+    )
+    g.add_argument(
+        "--margin",
+        type=float,
+        default=None,
+        help="planners: obstacle inflation, world units (default 0.5; metric scenarios: half the resolution)",
+    )
     # iterations=None: each metaheuristic's max_iter is matched to the budget (optimizers.budget.matched_max_iter)
     p.set_defaults(runs=3, iterations=None)
 

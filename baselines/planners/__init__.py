@@ -65,14 +65,16 @@ def plan(
     scenario,
     *,
     time_limit: float = 1.0,
-    resolution: float = 1.0,
+    resolution: float | None = None,
     objective: str = "length",
-    margin: float = 0.5,
+    margin: float | None = None,
     seed: int = 0,
 ) -> PlanResult:
     """Plan ``scenario`` (a Scenario, built-in name or TOML path) with planner ``name``.
     ``time_limit``: wall seconds per UAV; ``resolution``: world units; ``objective``:
-    "length" | "cost"; ``margin``: obstacle inflation (world units); ``seed``: integer >= 0."""
+    "length" | "cost"; ``margin``: obstacle inflation (world units); ``seed``: integer >= 0.
+    ``resolution``, ``margin`` None: the scenario's scale (``PlannerSettings.for_scenario``: 1 and
+    0.5 in a unitless scenario; a metric one's grid cell and half of it)."""
     if name not in PLANNERS:
         raise ValueError(f"planner: got {name!r}; allowed: {' | '.join(PLANNERS)}")
     if importlib.util.find_spec(PLANNERS[name]) is None:

@@ -18,6 +18,7 @@ the moving UAV near the conflict; the fleet's verdict is always the joint score,
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -44,26 +45,59 @@ PlanOne = Callable[..., "tuple[np.ndarray | None, dict[str, Any]]"]
 class PlannerSettings:
     """``time_limit``: wall seconds per UAV (> 0); ``resolution``: world units (> 0) of the
     terrain checks along a motion and of the grid; ``objective``: "length" | "cost";
-    ``margin``: obstacle inflation, world units (>= 0); ``seed``: integer >= 0."""
+    ``margin``: obstacle inflation, world units (>= 0); ``seed``: integer >= 0. ``resolution``
+    and ``margin`` None (the default): the scenario's own scale (:meth:`for_scenario`)."""
 
     time_limit: float = 1.0
-    resolution: float = 1.0
+    resolution: float | None = None
     objective: str = "length"
-    margin: float = 0.5
+    margin: float | None = None
     seed: int = 0
 
     def __post_init__(self) -> None:
         for name in ("time_limit", "resolution"):
             v = getattr(self, name)
+            if name == "resolution" and v is None:
+                continue
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise ValueError(f"{name}: got {v!r}; allowed: a finite number > 0")
         if self.objective not in OBJECTIVES:
             raise ValueError(f"objective: got {self.objective!r}; allowed: {' | '.join(OBJECTIVES)}")
         m = self.margin
-        if isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m < 0:
+        if m is not None and (isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m < 0):
             raise ValueError(f"margin: got {m!r}; allowed: a finite number >= 0 (world units)")
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             raise ValueError(f"seed: got {self.seed!r}; allowed: an integer >= 0")
+
+    def for_scenario(self, sc: ue.Scenario) -> PlannerSettings:
+        """These settings with ``resolution`` and ``margin`` given where they are None: 1 and 0.5
+        world units in a unitless scenario (the paper's 100-unit map), and in a metric one the
+        height grid's cell (else 1 % of the largest span) and half of it."""
+        r, m = default_scale(sc)
+        return dataclasses.replace(
+            self,
+            resolution=r if self.resolution is None else self.resolution,
+            margin=m if self.margin is None else self.margin,
+        )
+
+    def scale(self) -> tuple[float, float]:
+        """(resolution, margin) of settings resolved by :meth:`for_scenario` (what the planners read)."""
+        if self.resolution is None or self.margin is None:
+            raise ValueError("resolution, margin: not resolved; allowed: settings.for_scenario(scenario) first")
+        return float(self.resolution), float(self.margin)
+
+
+def default_scale(sc: ue.Scenario) -> tuple[float, float]:
+    """(resolution, margin) of the planners for ``sc`` when none is given (:meth:`PlannerSettings.for_scenario`)."""
+    if sc.units != "m":
+        return 1.0, 0.5
+    g = sc.height_grid
+    if g is not None:
+        ny, nx = g.z.shape
+        r = min((g.extent[1] - g.extent[0]) / (nx - 1), (g.extent[3] - g.extent[2]) / (ny - 1))
+    else:
+        r = float(np.ptp(sc.box, axis=1).max()) / 100.0
+    return r, r / 2.0
 
 
 @dataclass
@@ -142,7 +176,9 @@ def plan_fleet(name: str, plan_one: PlanOne, scenario: ue.Scenario | str, settin
     """Plan every UAV of ``scenario`` with ``plan_one`` by prioritised planning (module
     docstring) and score the fleet jointly."""
     sc = ue.load_scenario(scenario)
-    world = World(sc, margin=settings.margin)
+    settings = settings.for_scenario(sc)
+    margin = settings.scale()[1]
+    world = World(sc, margin=margin)
     cost = ue.PathCost(sc)
     polylines: list[np.ndarray] = []
     found: list[bool] = []
@@ -160,7 +196,7 @@ def plan_fleet(name: str, plan_one: PlanOne, scenario: ue.Scenario | str, settin
             info["replans"] = attempt
             if V is None or u == 0:
                 break
-            conflicts = _conflicts(sc, polylines + [V], settings.margin)
+            conflicts = _conflicts(sc, polylines + [V], margin)
             if not len(conflicts):
                 break
             avoid = np.concatenate([avoid, conflicts])

@@ -12,6 +12,11 @@ two cells' costs: 1 for ``objective="length"``, ``w1 + (w2 / L0) (z - z_ref)^2``
 The grid path is joined to the exact start and goal and shortcut with ``World.segments_free``
 (exact threat tests, terrain every ``resolution``, the climb limit).
 
+In a metric scenario (``units = "m"``) the layers are ``resolution * tan(climb_max)`` apart
+instead (at most ``resolution``), so that a face-diagonal move climbs just under the UAV's limit:
+with isotropic cells no move climbs under 35.3 degrees (the cube diagonal), and a real UAV's limit
+(the metric built-ins: 25 degrees) would leave the grid flat.
+
 Deterministic: no randomness (the seed is unused); the time limit is not used either (the grid
 search runs to completion; its time grows with the number of cells, (span / resolution)^3).
 """
@@ -30,14 +35,14 @@ from uavplan_env.world import World
 __all__ = ["plan_one"]
 
 
-def _offsets(tan_climb_max: float) -> np.ndarray:
+def _offsets(tan_climb_max: float, layer: float = 1.0) -> np.ndarray:
     """The grid moves whose climb passes the cost's check ``|dz| <= tan_climb_max * horizontal``
     (``World.tan_climb_max``, the planned UAV's entry of ``CompiledScenario.tan_climb_max``: the one
-    place the limit is read, tolerance included)."""
+    place the limit is read, tolerance included); ``layer``: the z step over the x, y step."""
     out = []
     for d in itertools.product((-1, 0, 1), repeat=3):
         h = math.hypot(d[0], d[1])
-        if h > 0 and abs(d[2]) <= tan_climb_max * h:
+        if h > 0 and abs(d[2]) * layer <= tan_climb_max * h:
             out.append(d)
     return np.array(out, dtype=np.intp)
 
@@ -50,10 +55,12 @@ def plan_one(
     from skimage.graph import MCP_Geometric
 
     sc = world.scenario
-    r = float(settings.resolution)
+    r = settings.scale()[0]
+    layer = min(1.0, world.tan_climb_max * (1.0 - 1e-9)) if sc.units == "m" else 1.0  # module docstring
+    step = np.array([r, r, r * layer])
     box = sc.box
-    n = np.floor((box[:, 1] - box[:, 0]) / r).astype(int) + 1
-    axes = [box[i, 0] + r * np.arange(n[i]) for i in range(3)]
+    n = np.floor((box[:, 1] - box[:, 0]) / step).astype(int) + 1
+    axes = [box[i, 0] + step[i] * np.arange(n[i]) for i in range(3)]
     X, Y, Z = np.meshgrid(*axes, indexing="ij")
     P = np.stack([X.ravel(), Y.ravel(), Z.ravel()], axis=1)
     free = world.points_free(P).free
@@ -70,7 +77,7 @@ def plan_one(
 
     def nearest_free(p: np.ndarray) -> tuple[int, ...] | None:
         """The free cell nearest to p that p reaches by a free segment (within 3 cells), else None."""
-        lo = np.maximum(np.floor((p - box[:, 0]) / r).astype(int) - 3, 0)
+        lo = np.maximum(np.floor((p - box[:, 0]) / step).astype(int) - 3, 0)
         hi = np.minimum(lo + 8, n)
         block = np.ravel_multi_index(
             np.stack(np.meshgrid(*[np.arange(lo[i], hi[i]) for i in range(3)], indexing="ij")).reshape(3, -1), tuple(n)
@@ -89,12 +96,13 @@ def plan_one(
     info: dict[str, Any] = {"cells": int(P.shape[0]), "free_cells": int(free.sum())}
     if a is None or b is None:
         return None, info
-    mcp = MCP_Geometric(costs, offsets=_offsets(world.tan_climb_max))
+    sampling = None if layer == 1.0 else (1.0, 1.0, layer)  # move lengths in x, y steps
+    mcp = MCP_Geometric(costs, offsets=_offsets(world.tan_climb_max, layer), sampling=sampling)
     cum, _ = mcp.find_costs([a], [b])
     if not np.isfinite(cum[b]):
         return None, info
     cells = np.array(mcp.traceback(b), dtype=float)
-    V = np.concatenate([start[None], box[:, 0] + r * cells, goal[None]])
+    V = np.concatenate([start[None], box[:, 0] + step * cells, goal[None]])
     info["grid_vertices"] = int(len(cells))
     V = shortcut(world, V, r, avoid)
     info["vertices"] = int(V.shape[0])

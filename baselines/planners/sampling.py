@@ -95,7 +95,7 @@ def plan_one(
         bounds.setHigh(i, float(sc.box[i, 1]))
     space.setBounds(bounds)
     si = ob.SpaceInformation(space)
-    res = settings.resolution
+    res = settings.scale()[0]
 
     def point(s: Any) -> np.ndarray:
         return np.array((s[0], s[1], s[2]))

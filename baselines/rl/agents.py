@@ -408,8 +408,8 @@ class PlannerAgent:
         budget: int,
         time_limit: float = 1.0,
         objective: str = "length",
-        resolution: float = 1.0,
-        margin: float = 0.5,
+        resolution: float | None = None,
+        margin: float | None = None,
     ) -> None:
         from baselines import planners
 
@@ -422,8 +422,8 @@ class PlannerAgent:
         self.settings: dict[str, Any] = {
             "time_limit": float(time_limit),
             "objective": objective,
-            "resolution": float(resolution),
-            "margin": float(margin),
+            "resolution": None if resolution is None else float(resolution),
+            "margin": None if margin is None else float(margin),
         }
         planners.PlannerSettings(**self.settings)  # fail fast on a bad setting
         self.interface = "oneshot"

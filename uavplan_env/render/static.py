@@ -73,6 +73,22 @@ def terrain_mesh(sc: Scenario, resolution: int = 80) -> tuple[np.ndarray, np.nda
     return X, Y, Z
 
 
+def _shade(sc: Scenario, Z: np.ndarray) -> np.ndarray:
+    """RGBA (ny, nx, 4) of the ground ``Z`` (a :func:`terrain_mesh` over the map) hill-shaded by
+    matplotlib's ``LightSource`` (sun from the north-west, 45 degrees up), at its true cell sizes."""
+    from matplotlib import colormaps
+    from matplotlib.colors import LightSource
+
+    ny, nx = Z.shape
+    dx = (sc.x_range[1] - sc.x_range[0]) / max(nx - 1, 1)
+    dy = (sc.y_range[1] - sc.y_range[0]) / max(ny - 1, 1)
+    # rows run south to north here, LightSource assumes north first: shade the flipped grid
+    rgba = LightSource(azdeg=315, altdeg=45).shade(
+        Z[::-1], cmap=colormaps["gist_earth"], vert_exag=2.0, blend_mode="soft", dx=dx, dy=dy
+    )
+    return np.ascontiguousarray(rgba[::-1])
+
+
 def as_fleets(sc: Scenario, paths: PathsLike, smooth: bool | None) -> list[np.ndarray]:
     """Normalise ``paths`` to a list of (n_uav, n_points, 3) sampled polylines."""
     if paths is None:
@@ -138,23 +154,30 @@ class Renderer:
     # ------------------------------------------------------------------ static background
     def _draw_3d_background(self, elev: float, azim: float) -> None:
         sc, ax = self.scenario, cast("Axes3D", self.ax)
-        X, Y, Z = terrain_mesh(sc, 60)
-        ax.plot_surface(
-            X,
-            Y,
-            Z,
-            cmap="terrain",
-            linewidth=0,
-            antialiased=False,
-            alpha=0.85,
-            rstride=1,
-            cstride=1,
-            vmin=min(0.0, Z.min()),
-            vmax=max(Z.max(), 1.0) * 1.2,
-        )
+        real = sc.height_grid is not None  # a raster or user grid: the real ground, shaded
+        X, Y, Z = terrain_mesh(sc, 120 if real else 60)
+        if real:
+            ax.plot_surface(
+                X, Y, Z, facecolors=_shade(sc, Z), linewidth=0, antialiased=False, rstride=1, cstride=1, shade=False
+            )
+        else:
+            ax.plot_surface(
+                X,
+                Y,
+                Z,
+                cmap="terrain",
+                linewidth=0,
+                antialiased=False,
+                alpha=0.85,
+                rstride=1,
+                cstride=1,
+                vmin=min(0.0, Z.min()),
+                vmax=max(Z.max(), 1.0) * 1.2,
+            )
         u = np.linspace(0, 2 * np.pi, 24)
-        v = np.linspace(0, np.pi / 2, 8)
+        z0 = max(0.0, sc.z_range[0])  # threats are drawn from the map's floor (a raster's is above sea level)
         for x, y, r in sc.radars:
+            v = np.linspace(math.asin(min(1.0, z0 / r)), math.asin(min(1.0, sc.z_range[1] / r)), 8)  # inside the box
             ax.plot_wireframe(
                 x + r * np.outer(np.cos(u), np.cos(v)),
                 y + r * np.outer(np.sin(u), np.cos(v)),
@@ -169,7 +192,7 @@ class Renderer:
             ax.plot_surface(
                 x + r * np.outer(np.cos(u), np.ones_like(hgt)),
                 y + r * np.outer(np.sin(u), np.ones_like(hgt)),
-                np.outer(np.ones_like(u), hgt * top),
+                np.outer(np.ones_like(u), z0 + hgt * max(top - z0, 0.0)),
                 color="#7f7f7f",
                 alpha=0.45,
                 linewidth=0,
@@ -187,9 +210,18 @@ class Renderer:
 
     def _draw_top_background(self) -> None:
         sc, ax = self.scenario, self.ax
-        X, Y, Z = terrain_mesh(sc, 120)
-        cs = ax.contourf(X, Y, Z, levels=20, cmap="terrain", vmin=min(0.0, Z.min()), vmax=max(Z.max(), 1.0) * 1.2)
-        ax.contour(X, Y, Z, levels=10, colors="k", linewidths=0.3, alpha=0.4)
+        if sc.height_grid is not None:  # a raster or user grid: the real ground, hill-shaded
+            X, Y, Z = terrain_mesh(sc, 300)
+            ax.imshow(_shade(sc, Z), origin="lower", extent=(*sc.x_range, *sc.y_range), interpolation="bilinear")
+            ax.contour(X, Y, Z, levels=10, colors="k", linewidths=0.25, alpha=0.35)
+            from matplotlib.cm import ScalarMappable
+            from matplotlib.colors import Normalize
+
+            cs: Any = ScalarMappable(Normalize(float(Z.min()), float(Z.max())), cmap="gist_earth")
+        else:
+            X, Y, Z = terrain_mesh(sc, 120)
+            cs = ax.contourf(X, Y, Z, levels=20, cmap="terrain", vmin=min(0.0, Z.min()), vmax=max(Z.max(), 1.0) * 1.2)
+            ax.contour(X, Y, Z, levels=10, colors="k", linewidths=0.3, alpha=0.4)
         cax = self.fig.add_axes((0.9, 0.07, 0.025, 0.85))
         self.fig.colorbar(cs, cax=cax).ax.tick_params(labelsize=7)
         from matplotlib.patches import Circle

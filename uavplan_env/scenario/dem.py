@@ -51,11 +51,13 @@ from uavplan_env.scenario.fields import (
 from uavplan_env.scenario.geo import GEO_EXTRA, Georef, check_crs, utm_crs
 from uavplan_env.scenario.terrain import HeightGrid
 
-__all__ = ["NODATA", "Dem", "read_dem"]
+__all__ = ["HEADROOM", "NODATA", "Dem", "read_dem", "samples_for"]
 
 #: what to do with nodata cells in the window: refuse the raster, or fill them
 NODATA = ("refuse", "fill")
 _KEY = "terrain.dem"
+#: metres of map above the highest ground of a raster scenario whose document gives no [map] z
+HEADROOM = 500.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,6 +72,28 @@ class Dem:
     cell: float
     source_crs: str
     filled: int
+
+    def fields(self) -> dict[str, Any]:
+        """The Scenario fields the raster sets: ``height_grid``, ``georef``, ``units`` ("m") and the
+        map box where a document gives none: x, y the grid's extent, z from the lowest ground to
+        :data:`HEADROOM` above the highest, in whole 10 m."""
+        g = self.grid
+        lo, hi = float(g.z.min()), float(g.z.max())
+        return {
+            "height_grid": g,
+            "georef": self.georef,
+            "units": "m",
+            "x_range": g.extent[:2],
+            "y_range": g.extent[2:],
+            "z_range": (10.0 * math.floor(lo / 10.0), 10.0 * math.ceil((hi + HEADROOM) / 10.0)),
+        }
+
+
+def samples_for(length: float, cell: float, lo: int = 100, hi: int = 10_000) -> int:
+    """Samples that put the cost's sample spacing at about one grid ``cell`` along a route of
+    ``length`` metres times 1.5 (planned routes are longer than straight ones), within [lo, hi]:
+    terrain is checked at the samples only."""
+    return int(min(hi, max(lo, math.ceil(1.5 * length / cell) + 1)))
 
 
 def _rasterio() -> Any:

@@ -680,13 +680,8 @@ def _from_dem(
         nodata=dem.get("dem_nodata", "refuse"),
         cell=dem.get("dem_cell"),
     )
-    g = raster.grid
-    kw.update(height_grid=g, georef=raster.georef, units="m")
-    kw.setdefault("x_range", g.extent[:2])
-    kw.setdefault("y_range", g.extent[2:])
-    # z from the lowest ground to 500 m above the highest, in whole 10 m
-    lo, hi = float(g.z.min()), float(g.z.max())
-    kw.setdefault("z_range", (10.0 * math.floor(lo / 10.0), 10.0 * math.ceil((hi + 500.0) / 10.0)))
+    for k, v in raster.fields().items():  # the grid, georef and units; the map box where not given
+        kw[k] = v if k in ("height_grid", "georef", "units") else kw.get(k, v)
     given = doc.get("penalty")
     penalty: dict[str, Any] = given if isinstance(given, dict) else {}
     if "constant" not in penalty or "slope" not in penalty:
