@@ -8,7 +8,13 @@ family            one-shot                            sequential                
 ================  ==================================  ============================  ============
 ``single``        ``uavplan/UAVPathOneShot-v0``       ``uavplan/UAVPath-v0``        Gymnasium
 ``fleet``         ``uavplan/MultiUAVPathOneShot-v0``  ``uavplan/MultiUAVPath-v0``   PettingZoo
+``mo-single``     ``uavplan/MOUAVPathOneShot-v0``     ``uavplan/MOUAVPath-v0``      MO-Gymnasium
 ================  ==================================  ============================  ============
+
+MO-Gymnasium (``mo_gymnasium.make(id)``, which is ``gym.make`` without the checker): the
+``mo-single`` ids, the single-UAV envs with a vector reward and ``reward_space``
+(:mod:`uavplan_env.envs.multi_objective`); Gymnasium ids like the single ones, registered without
+a native vector entry point. Nothing imports mo_gymnasium.
 
 Gymnasium (``gym.make`` / ``gym.make_vec``): the single-UAV ids, entry points
 :class:`uavplan_env.envs.single_uav.UAVPathEnv` and
@@ -38,7 +44,7 @@ from typing import Any
 
 import gymnasium
 
-__all__ = ["FAMILIES", "FLEET", "SINGLE", "Family", "family_of", "make", "pettingzoo_only", "register_envs"]
+__all__ = ["FAMILIES", "FLEET", "MO_SINGLE", "SINGLE", "Family", "family_of", "make", "pettingzoo_only", "register_envs"]
 
 
 @dataclass(frozen=True)
@@ -49,6 +55,7 @@ class Family:
     oneshot: str
     sequential: str
     fleet: bool = False
+    vector_reward: bool = False
 
     @property
     def ids(self) -> tuple[str, str]:
@@ -63,11 +70,14 @@ class Family:
 
 SINGLE = Family("single", "uavplan/UAVPathOneShot-v0", "uavplan/UAVPath-v0")
 FLEET = Family("fleet", "uavplan/MultiUAVPathOneShot-v0", "uavplan/MultiUAVPath-v0", fleet=True)
-FAMILIES = (SINGLE, FLEET)
+MO_SINGLE = Family("mo-single", "uavplan/MOUAVPathOneShot-v0", "uavplan/MOUAVPath-v0", vector_reward=True)
+FAMILIES = (SINGLE, FLEET, MO_SINGLE)
 
-_GYM_ENTRY_POINTS = {
+_GYM_ENTRY_POINTS: dict[str, tuple[str, str | None]] = {
     SINGLE.sequential: ("uavplan_env.envs.single_uav:UAVPathEnv", "uavplan_env.envs.vector:UAVPathVectorEnv"),
     SINGLE.oneshot: ("uavplan_env.envs.one_shot:UAVPathOneShotEnv", "uavplan_env.envs.vector:UAVPathOneShotVectorEnv"),
+    MO_SINGLE.sequential: ("uavplan_env.envs.multi_objective:MOUAVPathEnv", None),
+    MO_SINGLE.oneshot: ("uavplan_env.envs.multi_objective:MOUAVPathOneShotEnv", None),
 }
 _PETTINGZOO_KWARGS = {FLEET.sequential: {}, FLEET.oneshot: {"one_shot": True}}
 
@@ -104,7 +114,7 @@ def pettingzoo_only(**kwargs: Any) -> Any:
     raise EnvConfigError(
         "the fleet ids (" + ", ".join(FLEET.ids) + ") are PettingZoo envs, not Gymnasium ones: build them with "
         "uavplan_env.multi_uav_v0.parallel_env() (one_shot=True for the one-shot id), "
-        "pettingzoo's parallel registry, or uavplan_env.make(env_id); gym.make builds " + " and ".join(SINGLE.ids)
+        "pettingzoo's parallel registry, or uavplan_env.make(env_id); gym.make builds " + ", ".join(SINGLE.ids + MO_SINGLE.ids)
     )
 
 
