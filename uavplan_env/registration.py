@@ -44,7 +44,17 @@ from typing import Any
 
 import gymnasium
 
-__all__ = ["FAMILIES", "FLEET", "MO_SINGLE", "SINGLE", "Family", "family_of", "make", "pettingzoo_only", "register_envs"]
+__all__ = [
+    "FAMILIES",
+    "FLEET",
+    "MO_SINGLE",
+    "SINGLE",
+    "Family",
+    "family_of",
+    "make",
+    "pettingzoo_only",
+    "register_envs",
+]
 
 
 @dataclass(frozen=True)
@@ -114,7 +124,8 @@ def pettingzoo_only(**kwargs: Any) -> Any:
     raise EnvConfigError(
         "the fleet ids (" + ", ".join(FLEET.ids) + ") are PettingZoo envs, not Gymnasium ones: build them with "
         "uavplan_env.multi_uav_v0.parallel_env() (one_shot=True for the one-shot id), "
-        "pettingzoo's parallel registry, or uavplan_env.make(env_id); gym.make builds " + ", ".join(SINGLE.ids + MO_SINGLE.ids)
+        "pettingzoo's parallel registry, or uavplan_env.make(env_id); gym.make builds "
+        + ", ".join(SINGLE.ids + MO_SINGLE.ids)
     )
 
 
