@@ -132,6 +132,47 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
+def _verdict(res, i: int = 0) -> str:
+    return "feasible" if res.feasible[i] else str(res.reason[i])
+
+
+def picture_contents(algorithm: str, sc, straight: np.ndarray, W: np.ndarray, final, planned):
+    """What path.png / top.png (and plan.html) draw and their titles: every path drawn is labelled
+    with its own cost and verdict, and the title's cost is a path that is drawn.
+
+    -> ``(title, paths, labels, gif_title)``. An optimizer (or ``straight``): the straight path and
+    the plan's waypoints (smoothed as the cost flies them), titled with the plan's cost. A planner:
+    the straight path, the waypoint fit and the polyline the planner found (the path scored, drawn
+    as flown: sampled along its length, not smoothed; drawn last, in the thicker line), titled with
+    both costs; ``fleet.gif`` flies the fit and its title names it."""
+    import uavplan_env as ue
+
+    cost = ue.PathCost(sc)
+    ref = cost(straight[None])
+    plan_label = f"{algorithm}: {final.total[0]:.1f} ({_verdict(final)})"
+    if algorithm == "straight":
+        title = f"{sc.name}: straight, cost {final.total[0]:.1f} ({_verdict(final)})"
+        return title, [W], [plan_label], title
+    straight_label = f"straight: {ref.total[0]:.1f} ({_verdict(ref)})"
+    if planned is None:
+        title = f"{sc.name}: {algorithm}, cost {final.total[0]:.1f} ({_verdict(final)})"
+        return title, [straight, W], [straight_label, plan_label], title
+    fit = planned.fit_cost
+    samples = cost.score_polylines(planned.polylines, return_samples=True).samples[0]  # (n_uav, n_samples, 3)
+    fit_label = f"{algorithm} waypoint fit: {fit.total[0]:.1f} ({_verdict(fit)})"
+    title = (
+        f"{sc.name}: {algorithm} polyline {final.total[0]:.1f} ({_verdict(final)}), "
+        f"waypoint fit {fit.total[0]:.1f} ({_verdict(fit)})"
+    )
+    gif_title = f"{sc.name}: {algorithm} waypoint fit, cost {fit.total[0]:.1f} ({_verdict(fit)})"
+    return (
+        title,
+        [straight, W, samples],
+        [straight_label, fit_label, f"{algorithm} polyline: {plan_label.split(': ', 1)[1]}"],
+        gif_title,
+    )
+
+
 def planned_evaluations(args) -> int | None:
     """The cost evaluations the optimizer run will spend, for the progress bar: ``--max-evals`` or
     what ``--iterations`` of the algorithm's schedule need (``Optimizer.run_evaluations``: SDSCHO
@@ -472,18 +513,14 @@ def run(args) -> int:
         }
     # strict penalty mode gives inf: written as null, keeping result.json valid JSON
     (out / "result.json").write_text(json.dumps(_finite(result), indent=2, allow_nan=False) + "\n")
-    title = f"{sc.name}: {args.algorithm}, cost {final.total[0]:.1f} ({'feasible' if final.feasible[0] else final.reason[0]})"
-    paths = [refs["straight"], W] if args.algorithm != "straight" else [W]
-    labels = ["straight", args.algorithm] if args.algorithm != "straight" else ["straight"]
-    if planned is not None:
-        labels[-1] = f"{args.algorithm} (waypoint fit)"
+    title, paths, labels, gif_title = picture_contents(args.algorithm, sc, refs["straight"], W, final, planned)
     written = [out / "result.json"]
     if not args.no_pictures:
         render.save_png(sc, out / "path.png", paths, labels=labels, title=title)
         render.save_png(sc, out / "top.png", paths, labels=labels, title=title, view="top")
         written += [out / "path.png", out / "top.png"]
     if args.animate:
-        anim = render.animate_fleet(sc, W, out / "fleet.gif", fps=args.fps, seconds=args.gif_seconds, title=title)
+        anim = render.animate_fleet(sc, W, out / "fleet.gif", fps=args.fps, seconds=args.gif_seconds, title=gif_title)
         written.append(anim.path)
     if args.html:
         from uavplan_env.render.html import save_html

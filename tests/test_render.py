@@ -180,3 +180,42 @@ def test_save_html_is_self_contained_with_the_scene(tmp_path):
     assert 'class="main-svg"' in dom and "gl-container" in dom
     legend = re.findall(r'data-unformatted="([^"]+)"', dom)
     assert "straight: UAV 1" in legend and "higher: UAV 3" in legend and "goal" in legend
+
+
+@pytest.mark.parametrize("view", ["3d", "top"])
+def test_a_fleet_picture_labels_every_uav_and_every_path(view):
+    sc = ue.load_scenario("paper-three")
+    W = ue.PlanningProblem(sc).decode(np.zeros((1, ue.PlanningProblem(sc).dim)))[0]
+    r = render.Renderer(sc, view=view)
+    r.draw([W, W + 1.0], labels=["straight", "plan"])
+    texts = [t.get_text() for t in r.ax.get_legend().get_texts()]
+    assert texts == ["start", "goal", "straight", "plan", "UAV 1", "UAV 2", "UAV 3"]
+    single = ue.load_scenario("paper-single")
+    r1 = render.Renderer(single, view=view)
+    r1.draw([np.zeros((1, single.n_waypoints, 3)) + 20.0], labels=["plan"])
+    assert [t.get_text() for t in r1.ax.get_legend().get_texts()] == ["start", "goal", "plan"]
+
+
+def test_a_planner_picture_draws_the_scored_polyline_and_the_fit_each_with_its_cost():
+    """plan.py's pictures of a planner: the polyline (the path scored, sampled as flown) and the
+    waypoint fit are both drawn, each labelled with its own cost and verdict, and the title gives both."""
+    from types import SimpleNamespace
+
+    from baselines.plan import picture_contents
+
+    sc = ue.load_scenario("paper-single")
+    cost = ue.PathCost(sc)
+    poly = [np.array([sc.starts[0], [50.0, 20.0, 60.0], sc.goals[0]])]
+    final = cost.score_polylines(poly)
+    W = ue.PlanningProblem(sc).decode(np.full((1, ue.PlanningProblem(sc).dim), 0.3))[0]
+    fit = cost(W[None])
+    planned = SimpleNamespace(polylines=poly, fit_cost=fit)
+    straight = ue.PlanningProblem(sc).decode(np.zeros((1, ue.PlanningProblem(sc).dim)))[0]
+    title, paths, labels, gif_title = picture_contents("rrtstar", sc, straight, W, final, planned)
+    assert f"polyline {final.total[0]:.1f}" in title and f"waypoint fit {fit.total[0]:.1f}" in title
+    assert labels[1].startswith("rrtstar waypoint fit: ") and f"{fit.total[0]:.1f}" in labels[1]
+    assert labels[2].startswith("rrtstar polyline: ") and f"{final.total[0]:.1f}" in labels[2]
+    drawn = render.as_fleets(sc, paths, None)[2]  # what the picture draws for the polyline
+    np.testing.assert_allclose(drawn, cost.score_polylines(poly, return_samples=True).samples[0])
+    assert np.allclose(drawn[0, 0], sc.starts[0]) and np.allclose(drawn[0, -1], sc.goals[0])
+    assert f"{fit.total[0]:.1f}" in gif_title and "waypoint fit" in gif_title

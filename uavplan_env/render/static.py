@@ -256,12 +256,13 @@ class Renderer:
         """Replace the paths/positions of the previous frame with these (see module docstring)."""
         self._clear()
         fleets = as_fleets(self.scenario, paths, smooth)
-        styles = ["-", "--", ":", "-."]
+        styles: list[Any] = ["-", "--", ":", "-."]
+        n_uav = max((len(fleet) for fleet in fleets), default=0)
         for f, fleet in enumerate(fleets):
             for u, line in enumerate(fleet):
                 colour = UAV_COLOURS[u % len(UAV_COLOURS)]
                 lab = None
-                if labels is not None and u == 0 and f < len(labels):
+                if labels is not None and n_uav == 1 and f < len(labels):
                     lab = labels[f]
                 kw: dict[str, Any] = dict(
                     color=colour,
@@ -284,7 +285,20 @@ class Renderer:
                 )
             else:
                 self._dynamic.append(self.ax.scatter(pos[:, 0], pos[:, 1], color=cols, s=25, zorder=7, edgecolors="k"))
-        if labels is not None and fleets:
+        if labels is not None and fleets and n_uav > 1:
+            # a fleet: one legend entry per path (its line style, in grey) and one per UAV (its colour)
+            from matplotlib.lines import Line2D
+
+            handles = self.ax.get_legend_handles_labels()[0]  # start, goal (the path lines carry no label)
+            handles += [
+                Line2D([], [], color="0.35", linestyle=styles[f % len(styles)], label=labels[f])
+                for f in range(min(len(labels), len(fleets)))
+            ] + [
+                Line2D([], [], color=UAV_COLOURS[u % len(UAV_COLOURS)], linewidth=2.5, label=f"UAV {u + 1}")
+                for u in range(n_uav)
+            ]
+            self._dynamic.append(self.ax.legend(handles=handles, loc="upper left", fontsize=7))
+        elif labels is not None and fleets:
             self._dynamic.append(self.ax.legend(loc="upper left", fontsize=7))
         self.title_text.set_text(title if title is not None else self.scenario.name)
 
