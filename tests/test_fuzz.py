@@ -26,6 +26,7 @@ import time
 import tomllib
 from collections import Counter
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -59,6 +60,45 @@ def _doc(name: str) -> dict:
 
 
 DOCS = {name: _doc(name) for name in BUILTINS}
+
+
+def _metric_docs() -> dict[str, dict]:
+    """The metric documents the mutations also start from: jacksboro-single (its grid by absolute
+    path, its units and georef) and, when rasterio is installed, a small geographic GeoTIFF site
+    with every terrain.dem key (window, target CRS, cell, nodata)."""
+    import tempfile
+
+    real = _doc("jacksboro-single")
+    with resources.as_file(resources.files("uavplan_env.scenario") / "builtin" / "jacksboro.grid.npy") as p:
+        real["terrain"]["grid"] = str(p)
+    docs = {"jacksboro-single": real}
+    try:
+        import rasterio
+        from rasterio.transform import from_origin
+    except ImportError:
+        return docs
+    tif = Path(tempfile.mkdtemp(prefix="fuzz-dem-")) / "site.tif"
+    z = np.linspace(200.0, 600.0, 40 * 50, dtype=np.float32).reshape(40, 50)
+    z[0, 0] = -9999.0  # one nodata cell: refused or filled by dem_nodata
+    with rasterio.open(tif, "w", driver="GTiff", width=50, height=40, count=1, dtype="float32", crs="EPSG:4326",
+                       transform=from_origin(-84.3, 36.6, 0.001, 0.001), nodata=-9999.0) as dst:  # fmt: skip
+        dst.write(z, 1)
+    docs["dem-site"] = {
+        "name": "dem-site",
+        "terrain": {
+            "dem": str(tif),
+            "dem_bounds": [-84.29, -84.26, 36.57, 36.595],
+            "dem_crs": "EPSG:32616",
+            "dem_cell": 90.0,
+            "dem_nodata": "fill",
+        },  # fmt: skip
+        "uav": [{"start": [200.0, 200.0, 900.0], "goal": [2000.0, 2000.0, 900.0]}],
+        "path": {"min_clearance": 30.0},
+    }
+    return docs
+
+
+DOCS.update(_metric_docs())
 
 # ----------------------------------------------------------------------------- hostile values
 _HUGE_INTS = st.sampled_from([10**20, -(10**20), 10**309, 9 * 10**309, 2**63, -(2**63) - 1])
@@ -123,7 +163,7 @@ def _delete(doc, path):
 @st.composite
 def mutated_doc(draw) -> dict:
     """A built-in scenario document with one to three mutations."""
-    doc = copy.deepcopy(DOCS[draw(st.sampled_from(BUILTINS))])
+    doc = copy.deepcopy(DOCS[draw(st.sampled_from(sorted(DOCS)))])
     for _ in range(draw(st.integers(1, 3))):
         paths = [p for p, _ in _paths(doc) if p]
         path = draw(st.sampled_from(paths))
