@@ -102,7 +102,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("--no-progress", "--quiet", dest="no_progress", action="store_true", help="no progress bar")
     p.add_argument(
-        "--verbose", type=int, default=0, help="SB3 verbosity (the logger writes stdout/CSV/TensorBoard regardless)"
+        "--verbose",
+        type=int,
+        default=0,
+        help="SB3 verbosity: 0 prints nothing but the progress bar, 1 also SB3's log tables (CSV and TensorBoard "
+        "logs are written either way)",
     )
     p.add_argument("--env-runners", type=int, default=1, help="rllib-ppo: remote env runners (>= 0)")
     p.set_defaults(func=run)

@@ -2,7 +2,7 @@
 
 ``train(...)`` builds the vectorised env (Monitor on every copy; the three-UAV fleet through
 SuperSuit), reads the hyperparameters from ``baselines/hyperparams/<algo>.yml``, logs to
-stdout/CSV/TensorBoard, and saves into ``out``:
+CSV/TensorBoard (and stdout at ``verbose`` >= 1), and saves into ``out``:
 
 - ``model.zip`` (``ALGO.load``), ``vecnormalize.npz`` (the observation statistics as arrays) when
   observations are normalised,
@@ -172,6 +172,12 @@ def make_model(
     )
 
 
+def logger_formats(log_formats: tuple[str, ...], verbose: int) -> list[str]:
+    """SB3's logger outputs: ``log_formats`` without ``stdout`` at ``verbose`` 0 (SAC and TD3 dump a
+    table every few episodes: hundreds for a short run), with it at ``verbose`` >= 1."""
+    return [f for f in log_formats if f != "stdout" or verbose >= 1]
+
+
 def train(
     algo: str,
     env_id: str,
@@ -231,7 +237,7 @@ def train(
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise ValueError(f"bad hyperparameters for {algo} on {env_id}: {first}") from None
     if out_path is not None:
-        model.set_logger(configure(str(out_path), list(log_formats)))
+        model.set_logger(configure(str(out_path), logger_formats(log_formats, verbose)))
     cbs = list(callbacks or [])
     if progress:
         cbs.append(TqdmCallback(n_steps_total, desc=f"{algo} {env_id}"))
