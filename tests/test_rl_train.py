@@ -375,3 +375,31 @@ def test_sac_at_verbose_0_prints_no_log_tables(tmp_path, capfd):
     train("sac", "uavplan/UAVPath-v0", timesteps=120, seed=0, out=tmp_path, hyperparams=OFF_TINY, progress=False)
     assert "|" not in capfd.readouterr().out
     assert (tmp_path / "progress.csv").read_text().count("\n") >= 2  # the tables went to the CSV
+
+
+@pytest.mark.parametrize(
+    "y",
+    [
+        np.linspace(-150.0, -300.0, 50),  # feasible paths only: within a decade
+        np.concatenate([np.full(20, -20000.0), np.linspace(-400.0, -150.0, 30)]),  # penalised, then feasible
+    ],
+    ids=["one decade", "four decades"],
+)
+def test_the_learning_curve_axis_has_readable_tick_labels(y):
+    """learning_curve.png's return axis: at least four labelled ticks inside the plotted range, as
+    plain numbers (matplotlib's symlog default labelled one tick per decade, often just one)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from baselines.rl.train import set_return_axis
+
+    fig, ax = plt.subplots()
+    ax.plot(np.arange(len(y)), y, ".")
+    set_return_axis(ax, y)
+    fig.canvas.draw()
+    lo, hi = ax.get_ylim()
+    labels = [t.get_text() for t in ax.get_yticklabels() if t.get_text() and lo <= t.get_position()[1] <= hi]
+    plt.close(fig)
+    assert len(labels) >= 4 and not any("^" in t or "10" == t[-2:] and "$" in t for t in labels), labels

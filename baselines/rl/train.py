@@ -324,6 +324,22 @@ def read_monitor(monitor_dir: str | Path) -> tuple[np.ndarray, np.ndarray]:
     return np.cumsum(length), ret
 
 
+def set_return_axis(ax: Any, y: np.ndarray) -> None:
+    """The y axis of episode returns: symlog when they span more than a decade (feasible paths
+    ~-1e2 and penalised ones ~-1e4 both visible), with ticks at 1, 2 and 5 of each decade written
+    as plain numbers (``-200``, not ``-2x10^2``; matplotlib's default labels one tick per decade,
+    often a single one); linear otherwise."""
+    from matplotlib.ticker import FuncFormatter, SymmetricalLogLocator
+
+    a = np.abs(y[np.isfinite(y)])
+    if a.size == 0 or a.max() <= 10 * max(a.min(), 1.0):
+        return  # within a decade: matplotlib's linear ticks are readable
+    ax.set_yscale("symlog", linthresh=100.0)
+    ax.yaxis.set_major_locator(SymmetricalLogLocator(base=10, linthresh=100.0, subs=(1.0, 2.0, 5.0)))
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:,.0f}"))
+    ax.yaxis.set_minor_formatter(FuncFormatter(lambda v, _: ""))
+
+
 def plot_learning_curve(monitor_dir: str | Path, png: str | Path, title: str = "", window: int = 50) -> Path:
     """Episode return (= -cost) against env steps from SB3 Monitor CSVs, with a rolling median over ``window``."""
     import matplotlib
@@ -339,7 +355,7 @@ def plot_learning_curve(monitor_dir: str | Path, png: str | Path, title: str = "
     if len(y) >= window:  # a rolling median: one penalised episode (~-1e4) would swamp a mean
         med = np.median(np.lib.stride_tricks.sliding_window_view(y, window), axis=1)
         ax.plot(x[window - 1 :], med, lw=1.5, label=f"median of {window}")
-    ax.set_yscale("symlog", linthresh=100.0)  # feasible paths (~-1e2) and penalised ones (~-1e4) both visible
+    set_return_axis(ax, y)
     ax.set_xlabel("env steps")
     ax.set_ylabel("episode return (= -cost)")
     ax.set_title(title)
