@@ -27,6 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from baselines import planners  # noqa: E402
+from baselines.planners.base import default_scale  # noqa: E402
 from baselines.planners.best_known import BEST_KNOWN_DIR, load_entry  # noqa: E402
 
 
@@ -76,8 +77,9 @@ def main(argv: list[str] | None = None) -> int:
             "objective": objective,
             "seed": seed,
             "time_limit": args.time_limit,
-            "margin": 0.5,
-            "resolution": 1.0,
+            # the planners' defaults for this scenario (1 and 0.5 unitless; a metric grid's cell and half)
+            "margin": default_scale(sc)[1],
+            "resolution": default_scale(sc)[0],
             "polyline": [np.asarray(V).tolist() for V in res.polylines],
             "command": command,
             "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),

@@ -98,15 +98,22 @@ def split_algorithms(text: str | None) -> tuple[list[str], list[str]]:
     return [n for n in names if n in planner_names or n in opt], planner_names
 
 
-def planner_options(args: Any, planner_names: list[str]) -> dict[str, Any]:
-    """The planner settings of a sweep (checked once, BenchError naming the argument)."""
+def planner_options(args: Any, planner_names: list[str], scenarios: list[str]) -> dict[str, Any]:
+    """The planner settings of a sweep (checked once, BenchError naming the argument). A
+    ``--resolution`` / ``--margin`` left out is the scale every scenario of the sweep shares
+    (1 and 0.5 for unitless ones: the numbers earlier sweeps recorded), or None (each scenario's
+    own, ``PlannerSettings.for_scenario``) when they differ."""
+    import uavplan_env as ue
     from baselines.planners import PlannerSettings
+    from baselines.planners.base import default_scale
 
+    scales = {default_scale(ue.load_scenario(s)) for s in scenarios}
+    shared = scales.pop() if len(scales) == 1 else (None, None)
     opts = {
         "time_limit": float(args.time_limit),
         "objective": args.objective,
-        "resolution": None if args.resolution is None else float(args.resolution),
-        "margin": None if args.margin is None else float(args.margin),
+        "resolution": shared[0] if args.resolution is None else float(args.resolution),
+        "margin": shared[1] if args.margin is None else float(args.margin),
     }
     try:
         PlannerSettings(**opts, seed=0)
@@ -143,7 +150,7 @@ def plan(args: Any, name: str, module: str, default: list[str]) -> Plan:
     scenarios, paths = parse_scenarios(args.scenarios, default)
     params = parse_params(args.params, [a for a in algs if a not in planner_names])
     per_algorithm: dict[str, dict[str, Any]] = {a: {"params": p} for a, p in params.items()}
-    popts = planner_options(args, planner_names) if planner_names else {}
+    popts = planner_options(args, planner_names, [paths.get(s, s) for s in scenarios]) if planner_names else {}
     for a in planner_names:
         per_algorithm[a] = {"planner": popts}
     specs = []

@@ -239,7 +239,7 @@ def plan(args: Any) -> Plan:
     from baselines.bench.planning import planner_options
 
     planner_names = [a for a in agents if _kind(a)[0] == "planner"]
-    popts = planner_options(args, planner_names) if planner_names else {}
+    popts = planner_options(args, planner_names, [paths.get(s, s) for s in scenarios]) if planner_names else {}
     specs, skipped = [], []
     for sc in scenarios:
         options = {
