@@ -22,7 +22,7 @@ DATA = ROOT / "docs" / "data"
 pytestmark = pytest.mark.skipif(not DOC.exists(), reason="docs/results.md not written yet")
 
 
-MINE = ("functions", "single", "multi", "ablation")  # docs/data also holds other benchmarks' data
+MINE = ("functions", "single", "multi", "ablation", "pareto")  # docs/data also holds other benchmarks' data
 
 
 def _dirs() -> list[Path]:
@@ -121,3 +121,18 @@ def test_budget_tables_in_the_doc_are_rendered_from_the_data():
         if m:
             block = budget_block(read_results(dirs[m.group(1)]), read_results(d))
             assert block in text, name
+
+
+def test_pareto_tables_in_the_doc_are_rendered_from_the_data():
+    from baselines.bench.pareto_report import pareto_report
+
+    text = DOC.read_text()
+    dirs = [d for d in _dirs() if json.loads((d / "bench.json").read_text())["benchmark"] == "pareto"]
+    assert dirs, "docs/data holds no bench pareto sweep"
+    for d in dirs:
+        meta = json.loads((d / "bench.json").read_text())
+        rendered = pareto_report(d, read_results(d), {**meta, "figures": False})
+        tables = re.findall(r"^\| (?:algorithm|lambda) \|.*?\n\n", rendered, flags=re.M | re.S)
+        assert tables
+        for table in tables:
+            assert table.strip() in text, f"docs/results.md does not show a {d.name} table rendered from its data"

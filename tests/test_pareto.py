@@ -118,7 +118,7 @@ def test_bench_pareto_writes_fronts_hypervolumes_and_pictures(tmp_path):
         assert np.all(run["G"] <= 0)
     assert (s / "attainment-paper-single.png").exists() and (s / "union-paper-single.npz").exists()
     text = (s / "summary.md").read_text()
-    assert "| nsga2 | 2 |" in text and "IGD+ mean" in text and "across the weight grid" in text
+    assert "| nsga2 | 2 | " in text and "IGD+ mean" in text and "across the weight grid" in text
     # resumable: the same command with --resume runs nothing again
     assert bench(*args, "--backend", "serial", "--resume", "--out", str(s)) == 0
     assert len(read_results(s)) == 6

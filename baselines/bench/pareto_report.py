@@ -55,7 +55,8 @@ def pareto_report(out: Path, rows: list[dict[str, str]], meta: dict[str, Any]) -
         f"`{fp.get('objectives')}`, weighted-sum grid partitions {fp.get('partitions')}, band {fp.get('band')}. "
         "Hypervolume: of each run's non-dominated feasible set divided by the reference point, against "
         "(1, ..., 1) (the dominated fraction of the reference box; higher is better). IGD+: against the union "
-        "front of every run of the task, in units of the reference point (lower is better). Rank-sum: two-sided "
+        "front of every run of the task, in units of the reference point (lower is better), over the runs with a "
+        "front (at least one feasible plan). Rank-sum: two-sided "
         "Wilcoxon on the hypervolumes against the first algorithm (`+` higher, `-` lower at p < 0.05).\n\n"
     )
     for task in tasks:
@@ -66,7 +67,8 @@ def pareto_report(out: Path, rows: list[dict[str, str]], meta: dict[str, Any]) -
         names = trows[0]["objectives"].split(",")
         fronts = {r["key"]: _front(out, r) for r in trows}
         U = union_front(list(fronts.values()))
-        np.savez(out / f"union-{file_slug(task)}.npz", F=U, reference=ref)
+        if meta.get("figures", True):  # files beside summary.md only when asked for (not when re-rendered in tests)
+            np.savez(out / f"union-{file_slug(task)}.npz", F=U, reference=ref)
         text += f"## {task}\n\nObjectives {', '.join(names)}; reference point ({', '.join(fmt(v, 5) for v in ref)}); "
         text += f"union front: {len(U)} points (`union-{file_slug(task)}.npz`).\n\n"
         first = algs[0]
@@ -78,14 +80,15 @@ def pareto_report(out: Path, rows: list[dict[str, str]], meta: dict[str, Any]) -
                 continue
             hv = column(rs, "hv")
             d = describe(hv)
-            igd = np.array([igd_plus(fronts[r["key"]], U, ref) if len(U) else np.nan for r in rs])
-            di = describe(igd)
+            with_front = [r for r in rs if len(fronts[r["key"]])]
+            di = describe(np.array([igd_plus(fronts[r["key"]], U, ref) for r in with_front]))
             p = "" if a == first else fmt(ranksum(hv0, hv), 3)
             v = "" if a == first else _verdict(hv0, hv)
             table.append(
                 [
                     a,
                     len(rs),
+                    len(with_front),
                     fmt(d["mean"], 4),
                     fmt(d["std"], 3),
                     fmt(d["median"], 4),
@@ -103,6 +106,7 @@ def pareto_report(out: Path, rows: list[dict[str, str]], meta: dict[str, Any]) -
             [
                 "algorithm",
                 "runs",
+                "with a front",
                 "HV mean",
                 "HV std",
                 "HV median",
