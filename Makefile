@@ -42,7 +42,7 @@ figures: $(STAMP)
 	$(BIN)/python scripts/make_figures.py
 
 bench-cost: $(STAMP)
-	$(BIN)/python scripts/bench_cost.py --against f5c92f6~1
+	$(BIN)/python scripts/bench_cost.py --against 015b201
 
 bench-optimizers: $(STAMP)
 	$(BIN)/python scripts/bench_optimizers.py

@@ -1,7 +1,7 @@
 """Speed of the batched path cost against its references, measured in the same run.
 
 For ``paper-single`` (paths/s) and ``paper-three`` (fleets/s, collision term included), as
-shipped (10 waypoints, 100 samples), on populations of 1000 random decision vectors:
+shipped (10 waypoints, 100 samples), on populations of 1024 random decision vectors:
 
 * ``PathCost`` default backend (the fused numba kernel when numba is installed), with all
   numba threads and with one thread;
@@ -17,7 +17,11 @@ Then a scaling table: microseconds per fleet against the number of UAVs (1-16, o
 map), of waypoints (5-40) and of samples (50-400), one varied at a time from (3 UAVs, 10, 100).
 The naive loop's costs are checked against the batched ones before timing. Usage::
 
-    .venv/bin/python scripts/bench_cost.py [--pop 1000] [--seconds 2] [--against REV] [--no-scaling]
+Then the targets as ratios: microseconds of CPU per paper-single path on one thread (target <= 10,
+or >= 2x the ``--against`` revision), and 2 threads against 1 thread at ``--pop`` paths (wall
+time; target >= 1.8).
+
+    .venv/bin/python scripts/bench_cost.py [--pop 1024] [--seconds 2] [--against REV] [--no-scaling]
 """
 
 from __future__ import annotations
@@ -149,7 +153,7 @@ def scaling(pop: int, seconds: float) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--pop", type=int, default=1000, help="fleets per batched call (default 1000)")
+    ap.add_argument("--pop", type=int, default=1024, help="fleets per batched call (default 1024)")
     ap.add_argument("--seconds", type=float, default=2.0, help="minimum timing per measurement")
     ap.add_argument("--naive", type=int, default=300, help="fleets in the naive loop (default 300)")
     ap.add_argument(
@@ -229,6 +233,18 @@ def main(argv=None) -> int:
         for name, unit, backend, r_fast, r_one, r_numpy, r_naive, first, r_old in rows:
             for threads, (this, that) in r_old.items():
                 print(f"{name:<13} {threads or '-':>7} {that:10.0f} {this:10.0f} {this / that:5.2f}x")
+    single = rows[0]
+    if single[4]:
+        us = 1e6 / single[4][1]
+        line = f"\ntargets: paper-single, one thread: {us:.2f} us of CPU per path (target <= 10"
+        if single[8]:
+            this, that = single[8][1]
+            line += f", or >= 2x {args.against}: {this / that:.2f}x"
+        print(line + ")")
+        print(
+            f"  2 threads / 1 thread at {args.pop} paths (wall): {single[3][0] / single[4][0]:.2f}x (target >= 1.8; "
+            f"numba threads {numba_threads})"
+        )
     print("\nfirst call (numba compile or cache load): " + ", ".join(f"{r[0]} {r[7]:.2f} s" for r in rows))
     print(
         "PathCost = default backend (%s, all threads); 1 thread = the same with numba.set_num_threads(1); "

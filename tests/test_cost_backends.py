@@ -95,11 +95,11 @@ def test_kernel_stages_match_the_reference_functions(name: str, kernels: Any) ->
 
     # arc_length_samples: control points -> samples
     S = cost.arc_length_samples(cs, C)
-    scratch = np.empty((4, cs.dense_first.shape[0]))
+    work = kernels.arc_work(cs.dense_weights)
     for p in range(P):
         for u in range(U):
             Su = np.empty((n, 3))
-            kernels.arc_length_samples(C[p, u], cs.dense_first, cs.dense_weights, cs.dense_spans, scratch, Su)
+            kernels.arc_length_samples(C[p, u], cs.dense_first, cs.dense_spans, work, Su)
             np.testing.assert_allclose(Su, S[p, u], rtol=0, atol=1e-9 * span)
 
     # the per-path stages, each on the reference's samples

@@ -14,9 +14,13 @@ the fused pass and tested against its twin (tests/test_cost_backends.py). It rea
 :mod:`uavplan_env.terms`.
 
 Two drivers share one per-fleet function: ``fleet_serial`` (small populations, e.g. an RL env
-scoring one fleet) and ``fleet_parallel`` (``prange`` over fleets, numba's fork-safe workqueue
-threading layer, calls serialised by a lock). Both read the per-scenario tables of
-:func:`kernel_tables`, built once and cached.
+scoring one fleet) and ``fleet_parallel`` (``prange`` over chunks of fleets, ``CHUNKS_PER_THREAD``
+per thread, numba's fork-safe workqueue threading layer, calls serialised by a lock). Each chunk
+allocates its work arrays once (:func:`fleet_work`), never per fleet or path. Both read the
+per-scenario tables of :func:`kernel_tables`, built once and cached.
+
+The dense spline reads its basis weights and writes the polyline's axes as separate 1-D arrays
+(:func:`arc_work`; the same bits as rows of one 2-D scratch array, tests/test_cost_pinned.py).
 
 Shortcuts that skip work whose result is known without doing it (every output bit-identical with
 and without them: ``raw_numba(..., prefilter=False)``, tests/test_kernel_prefilters.py): the
@@ -411,20 +415,40 @@ def box_out(x: float, y: float, z: float, box: np.ndarray) -> float:
 # Each stage is the compiled twin of the numpy reference function of the same name in
 # uavplan_env.cost, for one path (one fleet for the clock and separation stages); tested stage by
 # stage against it in tests/test_cost_backends.py.
+#: The work arrays of :func:`arc_length_samples` (:func:`arc_work`): the four dense basis-weight
+#: rows, then the dense polyline's x, y, z and its cumulative length, each its own 1-D array.
+ArcWork = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+@njit(cache=True)
+def arc_work(wts: np.ndarray) -> ArcWork:
+    """Fresh work arrays of :func:`arc_length_samples` for the dense weights ``wts`` (4, n_dense):
+    each weight row copied and each polyline row allocated on its own (one separate 1-D array per
+    row is what lets LLVM vectorise the dense loops: rows of one 2-D scratch array measured about
+    0.6 us per path slower), once per chunk of fleets, never per path."""
+    m = wts.shape[1]
+    return (
+        wts[0].copy(),
+        wts[1].copy(),
+        wts[2].copy(),
+        wts[3].copy(),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+    )
+
+
 @njit(cache=True, inline="always")
-def arc_length_samples(
-    Cu: np.ndarray, first: np.ndarray, wts: np.ndarray, spans: np.ndarray, scratch: np.ndarray, Su: np.ndarray
-) -> None:
+def arc_length_samples(Cu: np.ndarray, first: np.ndarray, spans: np.ndarray, work: ArcWork, Su: np.ndarray) -> None:
     """The samples Su (n_samples, 3) equally spaced along the length of one path's spline, from its
-    control points Cu (n_control, 3): the dense spline (banded basis ``first``, ``wts``, ``spans``
-    of the CompiledScenario), its cumulative chord length, inverse interpolation. ``scratch``
-    (4, n_dense): work space for the dense polyline (x, y, z) and its cumulative length."""
+    control points Cu (n_control, 3): the dense spline (banded basis ``first``, ``spans`` of the
+    CompiledScenario, its weights in ``work``), its cumulative chord length, inverse interpolation.
+    ``work``: :func:`arc_work` (the weight rows; the dense polyline x, y, z and its cumulative
+    length are written)."""
     n = Su.shape[0]
     M = first.shape[0]
-    dxs = scratch[0]  # the dense polyline, one array per axis (contiguous loops vectorise)
-    dys = scratch[1]
-    dzs = scratch[2]
-    cum = scratch[3]
+    w0r, w1r, w2r, w3r, dxs, dys, dzs, cum = work
     for b in range(spans.shape[0] - 1):  # rows of one span share their 4 control points
         f0 = first[spans[b]]
         c0x, c0y, c0z = Cu[f0, 0], Cu[f0, 1], Cu[f0, 2]
@@ -432,10 +456,10 @@ def arc_length_samples(
         c2x, c2y, c2z = Cu[f0 + 2, 0], Cu[f0 + 2, 1], Cu[f0 + 2, 2]
         c3x, c3y, c3z = Cu[f0 + 3, 0], Cu[f0 + 3, 1], Cu[f0 + 3, 2]
         for i in range(spans[b], spans[b + 1]):
-            w0 = wts[0, i]
-            w1 = wts[1, i]
-            w2 = wts[2, i]
-            w3 = wts[3, i]
+            w0 = w0r[i]
+            w1 = w1r[i]
+            w2 = w2r[i]
+            w3 = w3r[i]
             dxs[i] = w0 * c0x + w1 * c1x + w2 * c2x + w3 * c3x
             dys[i] = w0 * c0y + w1 * c1y + w2 * c2y + w3 * c3y
             dzs[i] = w0 * c0z + w1 * c1z + w2 * c2z + w3 * c3z
@@ -722,6 +746,28 @@ def separation_terms(
             pd[i, jj] = dsum / (n - 1)
 
 
+#: The per-thread work arrays of the fleet kernel (:func:`fleet_work`): the arc-length stage's
+#: (:data:`ArcWork`), the interval lengths (n_uav, n - 1), the building stage's scratch and the
+#: clock positions (n_uav, n, 3).
+FleetWork = tuple[ArcWork, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+@njit(cache=True)
+def fleet_work(cs: CompiledScenario, U: int) -> FleetWork:
+    """Fresh work arrays for scoring fleets of ``U`` UAVs of ``cs`` (:data:`FleetWork`), allocated
+    once per chunk of fleets (a thread's share), never per fleet."""
+    n = cs.n_samples
+    nb = cs.bldg_box.shape[0]
+    return (
+        arc_work(cs.dense_weights),
+        np.empty((U, n - 1)),
+        np.empty(cs.bldg_max_edges + 2),
+        np.empty(nb, dtype=np.int64),
+        np.empty(nb),
+        np.empty((U, n, 3)),
+    )
+
+
 @njit(cache=True)
 def _fleet_one(
     p: int,
@@ -733,7 +779,7 @@ def _fleet_one(
     bounds: np.ndarray,
     frame: np.ndarray,
     shortcuts: bool,
-    scratch: np.ndarray,
+    work: FleetWork,
     S: np.ndarray,
     length: np.ndarray,
     height: np.ndarray,
@@ -748,15 +794,11 @@ def _fleet_one(
     """Every raw quantity of fleet ``p`` (cost.raw_numpy): the stages above, in the reference's order.
     An inactive UAV (``active[p, u]`` False) is sampled but scored nothing (its outputs stay 0)."""
     U = C.shape[1]
-    n = S.shape[2]
-    seg = np.empty((U, n - 1))
+    arcw, seg, ts, hid, hfr, pos = work
     nb = cs.bldg_box.shape[0]
-    ts = np.empty(cs.bldg_max_edges + 2)
-    hid = np.empty(nb, dtype=np.int64)
-    hfr = np.empty(nb)
     for u in range(U):
         Su = S[p, u]
-        arc_length_samples(C[p, u], cs.dense_first, cs.dense_weights, cs.dense_spans, scratch, Su)
+        arc_length_samples(C[p, u], cs.dense_first, cs.dense_spans, arcw, Su)
         if not active[p, u]:
             continue
         zvar, tbad, tdepth, obad, odepth = sample_terms(Su, cs, consts, pinv, bounds, frame)
@@ -785,7 +827,6 @@ def _fleet_one(
         max_turn[p, u] = tmax
     if U < 2:
         return
-    pos = np.empty((U, n, 3))
     clock_positions(S[p], length[p], seg, cs.synchronous, cs.speed_ratio, active[p], pos)
     separation_terms(pos, cs.safe_separation, active[p], pair_viol[p], pair_depth[p], shortcuts)
 
@@ -905,6 +946,53 @@ def terrain_bounds(
 
 
 @njit(cache=True)
+def _fleet_range(
+    lo: int,
+    hi: int,
+    C: np.ndarray,
+    cs: CompiledScenario,
+    active: np.ndarray,
+    tables: Tables,
+    S: np.ndarray,
+    length: np.ndarray,
+    height: np.ndarray,
+    curve: np.ndarray,
+    viol: np.ndarray,
+    depth: np.ndarray,
+    pair_viol: np.ndarray,
+    pair_depth: np.ndarray,
+    max_climb: np.ndarray,
+    max_turn: np.ndarray,
+) -> None:
+    """Fleets ``lo`` to ``hi`` - 1, on one set of work arrays (:func:`fleet_work`)."""
+    consts, pinv, bounds, frame, shortcuts = tables
+    work = fleet_work(cs, C.shape[1])
+    for p in range(lo, hi):
+        _fleet_one(
+            p,
+            C,
+            cs,
+            active,
+            consts,
+            pinv,
+            bounds,
+            frame,
+            shortcuts,
+            work,
+            S,
+            length,
+            height,
+            curve,
+            viol,
+            depth,
+            pair_viol,
+            pair_depth,
+            max_climb,
+            max_turn,
+        )
+
+
+@njit(cache=True)
 def fleet_serial(
     C: np.ndarray,
     cs: CompiledScenario,
@@ -921,31 +1009,29 @@ def fleet_serial(
     max_climb: np.ndarray,
     max_turn: np.ndarray,
 ) -> None:
-    consts, pinv, bounds, frame, shortcuts = tables
-    scratch = np.empty((4, cs.dense_first.shape[0]))
-    for p in range(C.shape[0]):
-        _fleet_one(
-            p,
-            C,
-            cs,
-            active,
-            consts,
-            pinv,
-            bounds,
-            frame,
-            shortcuts,
-            scratch,
-            S,
-            length,
-            height,
-            curve,
-            viol,
-            depth,
-            pair_viol,
-            pair_depth,
-            max_climb,
-            max_turn,
-        )
+    _fleet_range(
+        0,
+        C.shape[0],
+        C,
+        cs,
+        active,
+        tables,
+        S,
+        length,
+        height,
+        curve,
+        viol,
+        depth,
+        pair_viol,
+        pair_depth,
+        max_climb,
+        max_turn,
+    )
+
+
+#: Chunks of fleets per numba thread in :func:`fleet_parallel` (the work queue balances them: a
+#: chunk of costly fleets on one thread does not leave the other idle for long).
+CHUNKS_PER_THREAD = 4
 
 
 @njit(cache=True, parallel=True)
@@ -964,21 +1050,20 @@ def fleet_parallel(
     pair_depth: np.ndarray,
     max_climb: np.ndarray,
     max_turn: np.ndarray,
+    nchunk: int,
 ) -> None:
-    consts, pinv, bounds, frame, shortcuts = tables
-    for p in prange(C.shape[0]):
-        scratch = np.empty((4, cs.dense_first.shape[0]))  # per fleet: threads must not share it
-        _fleet_one(
-            p,
+    """:func:`fleet_serial` on ``nchunk`` chunks of fleets in parallel (``raw_numba`` gives
+    ``CHUNKS_PER_THREAD`` per numba thread; an argument, since ``numba.get_num_threads`` inside a
+    kernel would keep numba from caching it)."""
+    P = C.shape[0]
+    for c in prange(nchunk):  # each chunk its own work arrays: threads must not share them
+        _fleet_range(
+            c * P // nchunk,
+            (c + 1) * P // nchunk,
             C,
             cs,
             active,
-            consts,
-            pinv,
-            bounds,
-            frame,
-            shortcuts,
-            scratch,
+            tables,
             S,
             length,
             height,
@@ -1109,7 +1194,7 @@ def raw_numba(
     )
     if P * U >= PARALLEL_MIN_PATHS and numba.get_num_threads() > 1:
         with _PARALLEL_LOCK:  # the fork-safe workqueue layer must not be entered concurrently
-            fleet_parallel(*args)
+            fleet_parallel(*args, min(P, CHUNKS_PER_THREAD * numba.get_num_threads()))
     else:
         fleet_serial(*args)
     return out, S
