@@ -136,3 +136,25 @@ def test_separation_exposure_is_zero_far_apart_and_grows_closer():
     W2[0, 0, :, 1] += 6.0  # 14 apart in the middle
     near = p.evaluate_objectives(p.encode(W2))
     assert near.F[0, 0] > 0.0 and near.feasible[0]
+
+
+def test_a_non_finite_objective_is_one_clear_error(monkeypatch):
+    p = ue.PlanningProblem("paper-single")
+    real = p.cost.__call__
+
+    def broken(*a, **kw):
+        res = real(*a, **kw)
+        res.plain_terms["height"] = np.full_like(res.plain_terms["height"], np.nan)
+        return res
+
+    monkeypatch.setattr(
+        p,
+        "cost",
+        type(
+            "Broken",
+            (),
+            {"__call__": staticmethod(broken), "n_uav": 1, "weights": p.cost.weights, "compiled": p.cost.compiled},
+        )(),
+    )
+    with pytest.raises(ArgumentError, match="objectives: height of fleet 0 is nan"):
+        p.objectives(p.encode(p.straight_line()))

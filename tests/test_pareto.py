@@ -103,7 +103,8 @@ def _rows(out):
 def test_bench_pareto_writes_fronts_hypervolumes_and_pictures(tmp_path):
     from pymoo.indicators.hv import HV
 
-    args = ["pareto", "--scenarios", "paper-single", "--algorithms", "nsga2,moead,pso-ws", *TINY]
+    # the command at a small budget (sdscho-ws: 24 evaluations per weight)
+    args = ["pareto", "--scenarios", "paper-single", "--algorithms", "nsga2,moead,sdscho-ws", *TINY]
     s = tmp_path / "s"
     assert bench(*args, "--backend", "serial", "--out", str(s)) == 0
     rows = read_results(s)

@@ -52,7 +52,7 @@ __all__ = ["NAME", "HELP", "EXTRA_COLUMNS", "add_arguments", "plan", "execute", 
 
 
 def add_arguments(p: Any) -> None:
-    from uavplan_env.cost.objectives import OBJECTIVE_SETS, OBJECTIVES, THREAT_BAND
+    from uavplan_env.cost.objectives import OBJECTIVE_SETS, OBJECTIVES
     from uavplan_env.cost.problem import DEFAULT_ENCODING, ENCODINGS
 
     p.add_argument(
@@ -78,7 +78,10 @@ def add_arguments(p: Any) -> None:
         help="weighted-sum sweeps: Das-Dennis partitions of the weight grid (default 2: 10 weights for 4 objectives)",
     )
     p.add_argument(
-        "--band", type=float, default=THREAT_BAND, help=f"exposure band, world units (default {THREAT_BAND:g})"
+        "--band",
+        type=float,
+        default=None,
+        help="exposure band, world units (default: 10 %% of each scenario's map span, 10 on the 100 x 100 built-ins)",
     )
     p.add_argument(
         "--encoding",
@@ -102,7 +105,7 @@ def plan(args: Any) -> Plan:
     scenarios, paths = parse_scenarios(args.scenarios, DEFAULT_SCENARIOS)
     if args.partitions < 1:
         raise BenchError(f"--partitions must be >= 1, got {args.partitions}")
-    if not (np.isfinite(args.band) and args.band > 0):
+    if args.band is not None and not (np.isfinite(args.band) and args.band > 0):
         raise BenchError(f"--band must be a finite number > 0, got {args.band}")
     import uavplan_env as ue
 
@@ -127,7 +130,7 @@ def plan(args: Any) -> Plan:
             "scenario": paths.get(sc, sc),
             "encoding": args.encoding,
             "objectives": objectives[sc],
-            "band": float(args.band),
+            "band": None if args.band is None else float(args.band),
             "partitions": args.partitions,
         }
         specs += make_specs(__name__, NAME, args.seed, [sc], algs, args.runs, options)
@@ -138,7 +141,7 @@ def plan(args: Any) -> Plan:
         "budget": args.budget,
         "objectives": args.objectives,
         "partitions": args.partitions,
-        "band": float(args.band),
+        "band": None if args.band is None else float(args.band),
         "encoding": args.encoding,
     }
     return Plan(specs, fingerprint, EXTRA_COLUMNS)

@@ -52,7 +52,7 @@ def pareto_report(out: Path, rows: list[dict[str, str]], meta: dict[str, Any]) -
     text = header("bench pareto: Pareto fronts of path plans", meta, rows)
     text += (
         f"Budget {fp.get('budget')} objective evaluations per run, population {fp.get('pop_size')}, objectives "
-        f"`{fp.get('objectives')}`, weighted-sum grid partitions {fp.get('partitions')}, band {fp.get('band')}. "
+        f"`{fp.get('objectives')}`, weighted-sum grid partitions {fp.get('partitions')}, band {fp.get('band') or '10 % of the map span'}. "
         "Hypervolume: of each run's non-dominated feasible set divided by the reference point, against "
         "(1, ..., 1) (the dominated fraction of the reference box; higher is better). IGD+: against the union "
         "front of every run of the task, in units of the reference point (lower is better), over the runs with a "

@@ -19,7 +19,8 @@ name            definition                                                      
 Threat exposure. The scalar cost's J_o is a pure penalty: 0 on every feasible path, so it says
 nothing about how close a feasible plan flies to a threat. ``threat`` is the penalty's depth
 rule applied to the threats widened by a band of ``band`` world units (default
-:data:`THREAT_BAND`): for every radar and no-fly zone of radius R, the mean over the path's
+:func:`default_band`: :data:`BAND_FRACTION` = 10 % of the map's larger horizontal span, 10 units
+on the 100 x 100 built-ins, 3,070 m on the metric ``jacksboro-*``): for every radar and no-fly zone of radius R, the mean over the path's
 sample intervals of ``(R + band - d)+``, d the interval's exact closest approach
 (:func:`~uavplan_env.world.radar_d2`, :func:`~uavplan_env.world.nofly_d2`), summed over zones.
 On a feasible path each zone adds at most ``band``; a path that keeps ``band`` away from every
@@ -55,6 +56,7 @@ import numpy as np
 
 from uavplan_env.cost.path_cost import CostResult, PathCost, clock_positions, segment_terms, separation_terms
 from uavplan_env.errors import ArgumentError
+from uavplan_env.scenario import Scenario
 from uavplan_env.terms import CATEGORIES, SEPARATION
 
 __all__ = [
@@ -62,12 +64,14 @@ __all__ = [
     "OBJECTIVES",
     "OBJECTIVE_SETS",
     "OBJECTIVE_TERM",
-    "THREAT_BAND",
+    "BAND_FRACTION",
     "Objectives",
     "constraint_names",
+    "default_band",
     "evaluate_objectives",
     "objective_weights",
     "reference_point",
+    "resolve_band",
     "resolve_objectives",
     "weighted_sum",
 ]
@@ -90,9 +94,9 @@ OBJECTIVE_SETS: dict[str, tuple[str, ...]] = {
     "length-threat": ("length", "threat"),
     "length-height": ("length", "height"),
 }
-#: Width of the exposure band around each threat (and beyond the safe separation), world units:
-#: 10 % of the default map's span.
-THREAT_BAND = 10.0
+#: Default width of the exposure band around each threat (and beyond the safe separation), as a
+#: fraction of the map's larger horizontal span.
+BAND_FRACTION = 0.1
 #: The G entry of a flagged category whose depth rounds to 0 (so flagged is never read as feasible).
 MIN_VIOLATION = 1e-12
 
@@ -120,6 +124,25 @@ def resolve_objectives(names: str | tuple[str, ...] | list[str] | None, n_uav: i
     if "separation" in items and n_uav == 1:
         raise ArgumentError("objectives: 'separation' needs a fleet (the scenario has one UAV)")
     return tuple(items)
+
+
+def default_band(scenario: Scenario) -> float:
+    """:data:`BAND_FRACTION` x the larger horizontal span of the scenario's map, world units."""
+    box = np.asarray(scenario.box, dtype=np.float64)
+    return BAND_FRACTION * float(np.ptp(box[:2], axis=1).max())
+
+
+def resolve_band(band: float | None, scenario: Scenario) -> float:
+    """``band`` checked (a finite number > 0), or :func:`default_band` for None; ArgumentError otherwise."""
+    if band is None:
+        return default_band(scenario)
+    try:
+        b = float(band)
+    except (TypeError, ValueError):
+        b = float("nan")
+    if not (np.isfinite(b) and b > 0):
+        raise ArgumentError(f"band: got {band!r}; allowed: a finite number > 0 (world units) or None (the default)")
+    return b
 
 
 def constraint_names(n_uav: int) -> tuple[str, ...]:

@@ -25,7 +25,6 @@ from numpy.typing import ArrayLike
 
 from uavplan_env.cost import objectives as mo
 from uavplan_env.cost.path_cost import CostResult, PathCost
-from uavplan_env.errors import ArgumentError
 from uavplan_env.scenario import Scenario, load_scenario
 from uavplan_env.world import spline
 
@@ -46,7 +45,7 @@ class PlanningProblem:
     list of names), ``constraints(X) -> (pop, m)`` violation depths per ``constraint_names``
     (``G <= 0`` feasible, pymoo's convention), ``evaluate_objectives(X)`` both from one cost call,
     ``objective_weights`` (k,) with ``weighted_sum(F) == total`` on feasible paths,
-    ``reference_point`` (k,) for the hypervolume; ``band``: the exposure band, world units."""
+    ``reference_point`` (k,) for the hypervolume; ``band``: the exposure band, world units (None: 10 % of the map's horizontal span)."""
 
     def __init__(
         self,
@@ -55,7 +54,7 @@ class PlanningProblem:
         backend: str = "auto",
         encoding: str = DEFAULT_ENCODING,
         objectives: str | tuple[str, ...] | list[str] | None = None,
-        band: float = mo.THREAT_BAND,
+        band: float | None = None,
     ):
         if encoding not in ENCODINGS:
             raise ValueError(f"encoding: got {encoding!r}; allowed: " + " | ".join(repr(e) for e in ENCODINGS))
@@ -88,9 +87,7 @@ class PlanningProblem:
             lo[..., 1], hi[..., 1] = box[2, 0], box[2, 1]
         self.objective_names = mo.resolve_objectives(objectives, sc.n_uav)
         self.constraint_names = mo.constraint_names(sc.n_uav)
-        if not (np.isfinite(band) and band > 0):
-            raise ArgumentError(f"band: got {band!r}; allowed: a finite number > 0 (world units)")
-        self.band = float(band)
+        self.band = mo.resolve_band(band, sc)
         self.objective_weights = mo.objective_weights(sc.weights, self.objective_names)
         self.reference_point = mo.reference_point(self.cost, self.objective_names, self.band)
         self.dim = int(np.prod(self.var_shape))

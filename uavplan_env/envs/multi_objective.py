@@ -24,7 +24,8 @@ order).
   costs one more cost call than the scalar env's (the exposures read the sampled path).
 
 Arguments: the scalar env's (``EnvConfig``), plus ``objectives`` (a set name or a list of
-names) and ``band`` (the exposure band, world units). Observations, actions, episode ends,
+names) and ``band`` (the exposure band, world units; None: 10 % of the map's horizontal span,
+checked at construction). Observations, actions, episode ends,
 ``info`` (``cost``, ``cost_<term>``, ``feasible``, ...) are the scalar env's.
 """
 
@@ -53,13 +54,9 @@ class _VectorReward:
     scenario: Scenario
     cost: Any
 
-    def _init_objectives(self, objectives: Any, band: float) -> None:
+    def _init_objectives(self, objectives: Any, band: float | None) -> None:
         self.objective_names = mo.resolve_objectives(objectives, 1)
-        if not (np.isfinite(band) and band > 0):
-            from uavplan_env.errors import EnvConfigError
-
-            raise EnvConfigError(f"band: got {band!r}; allowed: a finite number > 0 (world units)")
-        self.band = float(band)
+        self._band = band
         self.reward_names = (*self.objective_names, "penalty")
         n = len(self.reward_names)
         self.reward_space = spaces.Box(-np.inf, 0.0, (n,), dtype=np.float64)
@@ -75,6 +72,11 @@ class _VectorReward:
         r = mo.evaluate_objectives(self.cost, waypoints, self.objective_names, self.band)
         return np.append(r.F[0], r.penalty[0]), r.cost
 
+    @property
+    def band(self) -> float:
+        """The exposure band of the current scenario, world units (``band=None``: 10 % of its map's span)."""
+        return mo.resolve_band(self._band, self.scenario)
+
 
 class MOUAVPathOneShotEnv(_VectorReward, UAVPathOneShotEnv):
     """``uavplan/MOUAVPathOneShot-v0``: ``UAVPathOneShot-v0`` with the reward vector
@@ -84,11 +86,12 @@ class MOUAVPathOneShotEnv(_VectorReward, UAVPathOneShotEnv):
         self,
         config: EnvConfig | dict | None = None,
         objectives: Any = "default",
-        band: float = mo.THREAT_BAND,
+        band: float | None = None,
         **kw: Any,
     ):
         self._init_objectives(objectives, band)
         super().__init__(config, **kw)
+        self.band  # noqa: B018 (checked now: one clear error at construction)
 
     def step(self, action: ArrayLike) -> tuple[np.ndarray, np.ndarray, bool, bool, dict[str, Any]]:  # type: ignore[override]
         if self._done:
@@ -115,11 +118,12 @@ class MOUAVPathEnv(_VectorReward, UAVPathEnv):
         self,
         config: EnvConfig | dict | None = None,
         objectives: Any = "default",
-        band: float = mo.THREAT_BAND,
+        band: float | None = None,
         **kw: Any,
     ):
         self._init_objectives(objectives, band)
         super().__init__(config, **kw)
+        self.band  # noqa: B018 (checked now: one clear error at construction)
         self._paid = np.zeros(self.reward_dim)
 
     def reset(
