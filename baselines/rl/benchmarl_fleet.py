@@ -35,11 +35,13 @@ again in our env and re-scored (:func:`baselines.rl.rollout.fly`). One env step 
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import csv
+import functools
 import json
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -252,6 +254,42 @@ def greedy_flight(experiment, task: UAVFleetClass, seed: int) -> Flight:
         raw.close()
 
 
+#: torchrl deprecations that BenchMARL 1.5.2's own calls trigger (not ours to act on), silenced in its run
+BENCHMARL_DEPRECATIONS = ("SyncDataCollector has been deprecated", "Creating .*WeightUpdater which inherits")
+
+
+@contextlib.contextmanager
+def benchmarl_output(progress: bool, reward_scale: float) -> Iterator[None]:
+    """What BenchMARL prints while the block runs: its tqdm bar (its module's ``tqdm``) disabled
+    without ``progress``, else reading the mean return in cost units (BenchMARL reports the scaled
+    reward, ``reward_scale`` = 1 / the scenario's penalty); the torchrl DeprecationWarnings that
+    its own calls raise (:data:`BENCHMARL_DEPRECATIONS`) silenced."""
+    import warnings
+
+    import benchmarl.experiment.experiment as bx
+    from tqdm import tqdm
+
+    class CostUnitsBar(tqdm):
+        def set_description(self, desc: str | None = None, refresh: bool = True) -> None:
+            head, sep, value = (desc or "").partition("mean return = ")
+            try:
+                desc = f"{head}mean fleet return {float(value) / reward_scale:.1f}" if sep else desc
+            except ValueError:
+                pass
+            super().set_description(desc, refresh)
+
+    bar = CostUnitsBar if progress else functools.partial(tqdm, disable=True)
+    kept = bx.tqdm
+    bx.tqdm = bar
+    try:
+        with warnings.catch_warnings():
+            for message in BENCHMARL_DEPRECATIONS:
+                warnings.filterwarnings("ignore", message=message, category=DeprecationWarning)
+            yield
+    finally:
+        bx.tqdm = kept
+
+
 def train_benchmarl(
     algo: str,
     env_id: str = FLEET.sequential,
@@ -267,6 +305,7 @@ def train_benchmarl(
     hidden: tuple[int, ...] = (64, 64),
     threads: int | None = 1,
     batched: bool = True,
+    progress: bool = True,
 ) -> dict[str, Any]:
     """Train BenchMARL's ``algo`` (``mappo`` or ``ippo``) on a fleet id for ``frames`` env steps.
 
@@ -276,7 +315,8 @@ def train_benchmarl(
 
     Writes into ``out``: ``episodes.csv`` (env steps, fleet cost of every finished training
     episode), ``run.json`` (settings, versions, the greedy flight's cost/feasibility/return) and
-    BenchMARL's own CSV logs. Returns the ``run.json`` record.
+    BenchMARL's own CSV logs. Returns the ``run.json`` record. ``progress``: BenchMARL's bar, its
+    mean return in cost units (:func:`benchmarl_output`); False: none.
     """
     import benchmarl
     import torch
@@ -323,16 +363,17 @@ def train_benchmarl(
     algorithm = getattr(algorithms, ALGORITHMS[algo]).get_from_yaml()
     log = EpisodeLog(out / "episodes.csv", reward_scale)
     t0 = time.perf_counter()
-    experiment = Experiment(
-        task=task,
-        algorithm_config=algorithm,
-        model_config=model,
-        critic_model_config=copy.deepcopy(model),
-        seed=int(seed),
-        config=cfg,
-        callbacks=[log],
-    )
-    experiment.run()
+    with benchmarl_output(progress, reward_scale):
+        experiment = Experiment(
+            task=task,
+            algorithm_config=algorithm,
+            model_config=model,
+            critic_model_config=copy.deepcopy(model),
+            seed=int(seed),
+            config=cfg,
+            callbacks=[log],
+        )
+        experiment.run()
     seconds = time.perf_counter() - t0
     flight = greedy_flight(experiment, task, int(seed))
     record = {

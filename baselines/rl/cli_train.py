@@ -192,6 +192,7 @@ def _run_multi_agent(args: argparse.Namespace, overrides: dict[str, Any], env_kw
                 out=args.out,
                 env_kwargs=env_kwargs,
                 threads=args.threads,
+                progress=not args.no_progress,
                 **overrides,
             )
     except (KeyError, TypeError, ValueError) as exc:
