@@ -365,13 +365,17 @@ def test_bad_model_folders_are_one_clear_error(trained, tmp_path):
     assert exc.value.code == 2
 
 
-def test_sac_at_verbose_0_prints_no_log_tables(tmp_path, capfd):
+def test_sb3_logs_to_stdout_only_when_verbose() -> None:
     """SAC dumps its logger every 4 episodes: with the stdout format at verbose 0 a 2,000-step run
     printed 500 tables. At verbose 0 only the CSV/TensorBoard logs get them."""
     from baselines.rl.train import logger_formats
 
     assert logger_formats(("stdout", "csv", "tensorboard"), 0) == ["csv", "tensorboard"]
     assert logger_formats(("stdout", "csv"), 1) == ["stdout", "csv"]
+
+
+@pytest.mark.slow
+def test_sac_at_verbose_0_prints_no_log_tables(tmp_path, capfd):
     train("sac", "uavplan/UAVPath-v0", timesteps=120, seed=0, out=tmp_path, hyperparams=OFF_TINY, progress=False)
     assert "|" not in capfd.readouterr().out
     assert (tmp_path / "progress.csv").read_text().count("\n") >= 2  # the tables went to the CSV

@@ -32,6 +32,13 @@ __all__ = ["ENV_NAME", "PREFIX", "make_fleet_env", "ppo_config", "register", "re
 
 #: the name the fleet env is registered under with ``ray.tune.registry.register_env``
 ENV_NAME = "uavplan_fleet"
+#: env steps an env runner samples per call on the one-shot fleet (each a whole episode)
+ONE_SHOT_FRAGMENT = 50
+#: seconds RLlib waits for an env runner's sample before dropping it (RLlib's default: 60)
+SAMPLE_TIMEOUT_S = 600.0
+#: training iterations in a row that may sample nothing before train_rllib gives up
+MAX_EMPTY_ITERATIONS = 3
+
 #: the ``module:`` prefix that makes ``gym.make`` in a fresh process import our package first
 PREFIX = "uavplan_env:"
 
@@ -117,7 +124,15 @@ def ppo_config(
     return (
         PPOConfig()
         .environment(register(), env_config={**(env_kwargs or {}), "env_id": env_id})
-        .env_runners(num_env_runners=int(num_env_runners), num_cpus_per_env_runner=1)
+        .env_runners(
+            num_env_runners=int(num_env_runners),
+            num_cpus_per_env_runner=1,
+            # a one-shot episode is one env step: RLlib's per-episode work dominates, and a runner
+            # asked for "auto" (train_batch_size / runners) steps of it outlived the 60 s default
+            # sample_timeout_s on a loaded machine, so every iteration sampled 0 steps
+            rollout_fragment_length=ONE_SHOT_FRAGMENT if env_id == FLEET.oneshot else "auto",
+            sample_timeout_s=SAMPLE_TIMEOUT_S,
+        )
         .multi_agent(policies={"shared"}, policy_mapping_fn=lambda agent_id, *args, **kwargs: "shared")
         .rl_module(model_config=DefaultModelConfig(fcnet_hiddens=list(hidden)))
         .training(
@@ -164,13 +179,20 @@ def train_rllib(
     rows = []
     try:
         algo = ppo_config(env_id, env_kwargs, seed, num_env_runners, **settings).build_algo()
-        sampled = 0
+        sampled, empty = 0, 0
         while sampled < int(timesteps):
             result = algo.train()
             runners = result.get("env_runners", {})
-            sampled = int(
-                result.get("num_env_steps_sampled_lifetime", runners.get("num_env_steps_sampled_lifetime", 0))
+            before, sampled = (
+                sampled,
+                int(result.get("num_env_steps_sampled_lifetime", runners.get("num_env_steps_sampled_lifetime", 0))),
             )
+            empty = empty + 1 if sampled == before else 0
+            if empty >= MAX_EMPTY_ITERATIONS:  # else the loop would run forever, writing nothing
+                raise RuntimeError(
+                    f"RLlib sampled no env steps in {empty} training iterations in a row (an env runner "
+                    f"slower than sample_timeout_s = {SAMPLE_TIMEOUT_S:g} s, or failing)"
+                )
             rows.append(
                 {
                     "env_steps": sampled,
