@@ -31,6 +31,8 @@ LIMITS: dict[str, int] = {
     "runs": 10_000,  # bench --runs per (task, algorithm)
     "steps": 100_000_000,  # env steps (cost evaluations) of one training run
     "budget": 100_000_000,  # bench versus --budget: cost evaluations per agent and run
+    "budget_multiplier": 1_000_000,  # bench bbob --budget-multiplier: evaluations per run / dim (x 100 dims: 1e8)
+    "time_limit": 3_600,  # --time-limit: wall seconds of planning per UAV
     "n_envs": 1_024,  # env copies of one training run (the n_envs hyperparameter)
     "name": 255,  # characters of one path component (NAME_MAX on Linux)
     "path": 4096,  # characters of a whole path (PATH_MAX on Linux)

@@ -304,6 +304,14 @@ def _prepare(args):
             from baselines.planners.sampling import PRM_OBJECTIVE_ERROR
 
             raise _usage(f"argument --{PRM_OBJECTIVE_ERROR}")
+        if args.algorithm == "astar":  # the grid's size, before anything is allocated
+            from baselines.planners.base import default_scale
+            from baselines.planners.grid import check_grid
+
+            try:
+                check_grid(sc.box, default_scale(sc)[0] if args.resolution is None else args.resolution)
+            except ValueError as exc:
+                raise _usage(f"argument --resolution: {exc}") from None
     elif args.algorithm != "straight":
         import optimizers
         from optimizers.registry import OPTIONAL

@@ -34,7 +34,9 @@ Budgets drive the schedule. The limits a run obeys are the ones the caller set:
 
 ``stop`` names the limit that ended a run (``"max_evals"``, ``"max_iter"`` or ``"criterion"``:
 the algorithm's own termination, see ``stop_reason``); ``history_nfev[i]`` is ``nfev`` at the
-end of iteration ``i`` (as long as ``history``).
+end of iteration ``i`` (as long as ``history``). A budget that runs out inside an iteration ends
+that iteration there (it is counted in ``nit`` and recorded), so a budgeted run's
+``history_nfev[-1]`` is its final ``nfev`` for every algorithm.
 
 Non-finite fitness (NaN, +inf, -inf) is treated as the worst possible value, ``+inf``: it is
 never recorded as the best and always loses a comparison. When no evaluation is finite,
@@ -59,7 +61,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-__all__ = ["DEFAULT_MAX_ITER", "Optimizer", "as_bounds", "as_generator", "as_start"]
+from optimizers.errors import ArgumentError, ArgumentTypeError
+
+__all__ = ["DEFAULT_MAX_ITER", "Optimizer", "as_bounds", "as_generator", "as_start", "real_array"]
 
 DEFAULT_MAX_ITER = 500  # main-loop iterations when the caller sets neither max_iter nor max_evals
 
@@ -82,6 +86,31 @@ def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
     )
 
 
+def _short(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` on one line, cut to ``limit`` characters (an array's repr spans many lines)."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def real_array(value: Any, name: str, allowed: str) -> np.ndarray:
+    """``value`` as a float64 array, or one ``ArgumentTypeError`` naming ``name`` for what is not
+    real numbers (a string, None, a bool, complex numbers, a ragged list, objects), instead of
+    numpy's "could not convert string to float" or a silently dropped imaginary part."""
+    if isinstance(value, np.ndarray) and value.dtype.kind in "iuf":
+        return value.astype(np.float64, copy=False)
+    if value is None or isinstance(value, (str, bytes, bool, np.bool_, dict, set)):
+        raise ArgumentTypeError(f"{name}: got {_short(value)} ({type(value).__name__}); allowed: {allowed}")
+    try:
+        arr = np.asarray(value)
+    except (ValueError, TypeError):
+        raise ArgumentTypeError(
+            f"{name}: got {_short(value)}, not a rectangular array of numbers; allowed: {allowed}"
+        ) from None
+    if arr.dtype.kind not in "iuf":
+        raise ArgumentTypeError(f"{name}: got an array of dtype {arr.dtype} ({_short(value)}); allowed: {allowed}")
+    return arr.astype(np.float64, copy=False)
+
+
 def as_bounds(lower: Any, upper: Any, dim: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Validate and broadcast box bounds to two float64 ``(dim,)`` arrays.
 
@@ -90,40 +119,44 @@ def as_bounds(lower: Any, upper: Any, dim: int | None = None) -> tuple[np.ndarra
     values, ``lower >= upper`` in any coordinate, or a width ``upper - lower`` that overflows float64
     (e.g. lower = -1e308, upper = 1e308: no candidate could be drawn inside such a box).
     """
-    lo = np.asarray(lower, dtype=float)
-    hi = np.asarray(upper, dtype=float)
+    lo = real_array(lower, "lower", "a finite number or a 1-D (dim,) array of them")
+    hi = real_array(upper, "upper", "a finite number or a 1-D (dim,) array of them")
+    if dim is not None and (isinstance(dim, (bool, np.bool_)) or not isinstance(dim, (int, np.integer))):
+        raise ArgumentTypeError(f"dim: got {_short(dim)}; allowed: an integer >= 1 or None")
     for name, arr in (("lower", lo), ("upper", hi)):
         if arr.ndim > 1:
-            raise ValueError(f"{name} must be a scalar or a 1-D (dim,) array, got shape {arr.shape}")
+            raise ArgumentError(f"{name} must be a scalar or a 1-D (dim,) array, got shape {arr.shape}")
         if not np.all(np.isfinite(arr)):
-            raise ValueError(f"{name} must be finite, got {arr}")
+            raise ArgumentError(f"{name} must be finite, got {arr}")
     sizes = {a.size for a in (lo, hi) if a.ndim == 1}
     if dim is not None:
         if int(dim) < 1:
-            raise ValueError(f"dim must be >= 1, got {dim}")
+            raise ArgumentError(f"dim must be >= 1, got {dim}")
         sizes.add(int(dim))
     if len(sizes) > 1:
-        raise ValueError(
+        raise ArgumentError(
             f"lower, upper (and dim) disagree on the dimension: lower shape {lo.shape}, "
             f"upper shape {hi.shape}, dim {dim}"
         )
     if not sizes:
-        raise ValueError("dim is required when lower and upper are both scalars")
+        raise ArgumentError("dim is required when lower and upper are both scalars")
     n = sizes.pop()
     if n < 1:
-        raise ValueError("lower and upper must have at least one coordinate (dim >= 1), got empty arrays")
+        raise ArgumentError("lower and upper must have at least one coordinate (dim >= 1), got empty arrays")
     lo = np.broadcast_to(lo, (n,)).astype(float)
     hi = np.broadcast_to(hi, (n,)).astype(float)
     bad = np.flatnonzero(lo >= hi)
     if bad.size:
         j = int(bad[0])
-        raise ValueError(f"lower must be < upper in every coordinate; coordinate {j}: lower={lo[j]} >= upper={hi[j]}")
+        raise ArgumentError(
+            f"lower must be < upper in every coordinate; coordinate {j}: lower={lo[j]} >= upper={hi[j]}"
+        )
     with np.errstate(over="ignore"):
         width = hi - lo
     wide = np.flatnonzero(~np.isfinite(width))
     if wide.size:
         j = int(wide[0])
-        raise ValueError(
+        raise ArgumentError(
             f"upper - lower must be a finite float in every coordinate; coordinate {j}: "
             f"lower={lo[j]}, upper={hi[j]} (width overflows float64)"
         )
@@ -227,13 +260,13 @@ class Optimizer:
             if label == "max_iter" and value is None:
                 continue
             if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
-                raise ValueError(
-                    f"{label} must be an integer >= 1{' or None' if label == 'max_iter' else ''}, got {value!r}"
+                raise ArgumentError(
+                    f"{label} must be an integer >= 1{' or None' if label == 'max_iter' else ''}, got {_short(value)}"
                 )
         if max_evals is not None and (
             not isinstance(max_evals, (int, np.integer)) or isinstance(max_evals, (bool, np.bool_)) or max_evals < 1
         ):
-            raise ValueError(f"max_evals must be an integer >= 1 or None, got {max_evals!r}")
+            raise ArgumentError(f"max_evals must be an integer >= 1 or None, got {_short(max_evals)}")
         self.pop_size = int(pop_size)
         self.init = as_start(init, self.lower, self.upper, self.pop_size)
         self.max_evals = None if max_evals is None else int(max_evals)
@@ -341,10 +374,11 @@ class Optimizer:
         """Report the objective values of the last ``ask()``: shape ``(n,)`` matching it."""
         if self._pending is None:
             raise RuntimeError(f"{self.name}: tell() called without a pending ask()")
-        f = np.asarray(fitness, dtype=float).reshape(-1) if np.ndim(fitness) <= 1 else None
+        values = real_array(fitness, "fitness", f"({self._granted},) real numbers, one per row of ask()")
+        f = values.reshape(-1) if values.ndim <= 1 else None
         if f is None or f.shape[0] != self._granted:
             shape = np.shape(fitness)
-            raise ValueError(f"fitness must have shape ({self._granted},) to match ask(), got {shape}")
+            raise ArgumentError(f"fitness must have shape ({self._granted},) to match ask(), got {shape}")
         f = np.where(np.isfinite(f), f, np.inf)
         full = np.full(len(self._pending), np.inf)
         full[: self._granted] = f
@@ -359,6 +393,14 @@ class Optimizer:
                 self.best_x = X[0].copy()
         self._pending = None
         self._next_request = self._advance(full)
+        if self.max_evals is not None and self.nfev >= self.max_evals and self.nfev > self._recorded_nfev():
+            # the budget ran out inside an iteration that evaluates more than once (SDSCHO's
+            # trial moves): that iteration is the run's last, so the history ends at the final
+            # nfev for every algorithm (it stopped at the previous iteration's 750 of 777)
+            self._end_iteration()
+
+    def _recorded_nfev(self) -> int:
+        return self.history_nfev[-1] if self.history_nfev else 0
 
     def _advance(self, fitness: Any) -> np.ndarray | None:
         """Run the algorithm's generator up to its next request (None once it has returned)."""

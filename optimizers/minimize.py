@@ -9,7 +9,8 @@ from typing import Any
 import numpy as np
 from scipy.optimize import OptimizeResult
 
-from optimizers.base import Optimizer
+from optimizers.base import Optimizer, real_array
+from optimizers.errors import ArgumentError
 from optimizers.registry import create
 
 __all__ = ["minimize"]
@@ -110,9 +111,9 @@ def minimize(
     seen_iter = 0
     while not opt.done:
         X = opt.ask()
-        f = np.asarray(objective(X), dtype=float)
+        f = real_array(objective(X), "objective", f"({len(X)},) real numbers for X of shape {X.shape}")
         if f.shape != (len(X),):
-            raise ValueError(f"objective must return shape ({len(X)},) for X of shape {X.shape}, got {f.shape}")
+            raise ArgumentError(f"objective must return shape ({len(X)},) for X of shape {X.shape}, got {f.shape}")
         opt.tell(f)
         if callback is not None and opt.nit > seen_iter:
             seen_iter = opt.nit

@@ -182,7 +182,8 @@ def test_torn_last_line_and_orphan_rows_are_dropped_on_resume(tmp_path):
     with open(out / RESULTS, "ab") as fh:
         fh.write(b"toy,sphere3,toy-a,1,123,0.5")
     os.remove(out / "runs" / f"{rows[2]['key']}.npz")
-    assert len(read_results(out)) == len(rows)  # the torn line is not a row
+    with pytest.raises(BenchError, match="the last line is cut short"):  # report refuses it (issue 29)
+        read_results(out)
     args = toy_args(out, "--backend", "serial", "--resume")
     meta = {"fingerprint": {"benchmark": "toy", **plan(args).fingerprint}}
     with Store.open(out, meta, list(rows[0]), resume=True) as store:

@@ -48,6 +48,8 @@ def _check_history_nfev(res, calls: list[int]) -> None:
     assert res.history_nfev.dtype.kind == "i"
     assert np.all(np.diff(res.history_nfev) > 0) and res.history_nfev[-1] <= res.nfev
     assert set(res.history_nfev.tolist()) <= set(cum.tolist())  # every iteration ends after some batch
+    if res.stop == "max_evals":  # the history ends at the final nfev (sdscho's stopped at 750 of 777)
+        assert res.history_nfev[-1] == res.nfev
 
 
 @pytest.mark.parametrize(

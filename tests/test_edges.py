@@ -308,7 +308,9 @@ def test_issue18_cli_cases_are_one_line_exit_2(capsys, tmp_path, argv, argument,
     [
         ("bogus_key=1", "unexpected keyword argument 'bogus_key'"),
         ("n_steps=-1", "n_steps=-1"),
-        ("policy_kwargs={net_arch: [-1]}", "negative dimension -1"),
+        ("policy_kwargs={net_arch: [-1]}", "policy_kwargs.net_arch: layer width -1 is not an integer >= 1"),
+        ("policy_kwargs={net_arch: [1000000, 1000000]}", "has about 1e+12 weights; allowed: lists of integer"),
+        ("policy_kwargs={net_arch: [1.0e+6, 1.0e+6]}", "layer width 1000000.0 is not an integer >= 1"),
     ],
 )
 def test_bad_train_hyperparameters_are_one_line(capsys, tmp_path, override, allowed):
@@ -539,3 +541,388 @@ def test_plan_and_bench_report_a_world_where_every_evaluation_is_inf(tmp_path, c
     rows = read_results(tmp_path / "bench")
     assert len(rows) == 4 and all(r["best"] == "inf" and r["feasible"] == "0" for r in rows)
     assert "| 0% |" in (tmp_path / "bench" / "summary.md").read_text()
+
+
+# ---------------------------------------------------------------------- issue 29: the edges found from outside
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+@pytest.mark.parametrize(
+    "a, b, resolution",
+    [
+        ([0, 0, 10], [1e15, 0, 10], 1.0),  # a segment 1e15 long: minutes (numba), petabytes (numpy)
+        ([0, 0, 10], [100, 100, 70], 1e-9),  # a normal segment at 1e-9: 1.4e11 samples
+    ],
+)
+def test_world_segment_work_is_bounded(backend, a, b, resolution):
+    from uavplan_env.world.queries import MAX_SEGMENT_SAMPLES
+
+    w = ue.World("paper-single", backend=backend)
+    for call in (lambda: w.segments_free([a], [b], resolution), lambda: w.segment_ok(a, b, resolution)):
+        t0 = time.perf_counter()
+        with pytest.raises(ue.ArgumentError, match=rf"resolution: .*at most {MAX_SEGMENT_SAMPLES} per call"):
+            call()
+        assert time.perf_counter() - t0 < 1.0
+    # at the cap's edge the work is done, and both backends agree
+    A = np.array([[0.0, 0.0, 99.0]] * 4)
+    B = np.array([[100.0, 100.0, 99.0]] * 4)
+    res = float(np.linalg.norm(B - A, axis=1).sum()) / (MAX_SEGMENT_SAMPLES - 8)
+    assert (
+        w.segments_free(A, B, res).reason.tolist()
+        == ue.World("paper-single", backend="numpy").segments_free(A[:1], B[:1], 1.0).reason.tolist() * 4
+    )
+
+
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+@pytest.mark.parametrize(
+    "args, error, match",
+    [
+        (([np.nan, 0, 0], [1, 1, 1]), ue.ArgumentError, "a: contains NaN or inf"),
+        (([0, 0, 10], [1, 1, np.inf]), ue.ArgumentError, "b: contains NaN or inf"),
+        (([0, 0, 10], [1, 1, 11], 0.0), ue.ArgumentError, "resolution: got 0.0; allowed: a finite number > 0"),
+        (([0, 0, 10], [1, 1, 11], -1.0), ue.ArgumentError, "resolution: got -1.0"),
+        (([0, 0, 10], [1, 1, 11], np.nan), ue.ArgumentError, "resolution: got nan"),
+        (([0, 0, 10], [1, 1, 11], "1"), ue.ArgumentTypeError, "resolution: got '1'"),
+        (([0, 0, 10], [[1, 1, 11], [2, 2, 12]]), ue.ArgumentError, r"a, b: expected one point \(3,\) each"),
+        (("abc", [1, 1, 11]), ue.ArgumentTypeError, r"a: got 'abc' \(str\)"),
+    ],
+)
+def test_segment_ok_runs_the_argument_checks(backend, args, error, match):
+    w = ue.World("paper-single", backend=backend)
+    with pytest.raises(error, match=match):
+        w.segment_ok(*args)  # was False (NaN, resolution <= 0) without a word
+    assert w.segment_ok([0, 0, 99], [1, 1, 99], 0.5) is True
+
+
+def test_clearance_far_outside_the_map_is_finite_and_negative():
+    w = ue.World("paper-single")
+    far = np.array([[1e200, 0, 0], [-1.7e308, 1.7e308, 1e308], [0, 0, 1e160]])
+    c = w.clearance(far)  # was NaN: the terrain formula's cos(g * r) of r = inf
+    assert np.all(np.isfinite(c)) and np.all(c < 0)
+    np.testing.assert_allclose(c, [-1e200, -1.7e308, -1e160], rtol=1e-12)  # the box's distance
+    assert not w.points_free(far).free.any()
+
+
+_SPEEDS = """[map]
+x = [0, 100]
+y = [0, 100]
+z = [0, 100]
+[[uav]]
+start = [0, 0, 10]
+goal = [100, 100, 70]
+speed = {fast}
+[[uav]]
+start = [0, 100, 20]
+goal = [100, 0, 40]
+speed = {slow}
+"""
+
+
+def test_uav_speeds_are_bounded_so_both_backends_agree(tmp_path):
+    from uavplan_env.scenario.fields import MAX_SPEED, MIN_SPEED
+
+    path = tmp_path / "speeds.toml"
+    path.write_text(_SPEEDS.format(fast="1e9", slow="5e-324"))
+    with pytest.raises(ue.ScenarioError, match=r"uav\[0\]\.speed\): out of range, got 1000000000.0; allowed: \(1e-06"):
+        ue.load_scenario(path)  # loaded, then numba divided by zero while numpy said "feasible"
+    path.write_text(_SPEEDS.format(fast="1", slow="5e-324"))
+    with pytest.raises(ue.ScenarioError, match=r"uav\[1\]\.speed\): out of range, got 5e-324"):
+        ue.load_scenario(path)
+    path.write_text(_SPEEDS.format(fast=MAX_SPEED, slow=MIN_SPEED * 1.000001))  # the extreme ratio allowed
+    sc = ue.load_scenario(path)
+    prob = ue.PlanningProblem(sc)
+    rng = np.random.default_rng(0)
+    X = np.vstack([prob.encode(prob.straight_line()), rng.uniform(prob.lower, prob.upper, (16, prob.dim))])
+    W = prob.decode(X)
+    ref = ue.PathCost(sc, backend="numpy")(W)
+    fast = ue.PathCost(sc, backend="numba")(W)
+    assert np.all(np.isfinite(ref.total)) and np.all(np.isfinite(fast.total))
+    np.testing.assert_allclose(fast.total, ref.total, rtol=1e-9)
+    assert fast.feasible.tolist() == ref.feasible.tolist()
+
+
+@pytest.mark.parametrize("radius", [1e308, 1e11, float("inf"), 10**400])
+def test_teammate_radius_is_bounded(radius):
+    from uavplan_env import multi_uav_v0
+    from uavplan_env.envs.config import MAX_TEAMMATE_RADIUS
+
+    with pytest.raises(ue.EnvConfigError, match=r"teammate_radius .*\(0, 1e\+10\] .*MAX_TEAMMATE_RADIUS"):
+        multi_uav_v0.parallel_env(teammate_radius=radius)  # 1e308 raised OverflowError (radius ** 2)
+    env = multi_uav_v0.parallel_env(teammate_radius=MAX_TEAMMATE_RADIUS)
+    obs, _ = env.reset(seed=0)
+    obs, *_ = env.step({a: np.zeros(3, dtype=np.float32) for a in env.agents})
+    assert all(np.all(np.isfinite(o)) for o in obs.values())
+
+
+@pytest.mark.parametrize("n", [10**7, 2**63, 65_537])
+def test_fleet_vector_env_copies_are_capped(n):
+    from uavplan_env.envs.fleet_vector import MAX_NUM_ENVS, FleetVectorEnv
+
+    with pytest.raises(ue.EnvConfigError, match=rf"num_envs must be an int in \[1, {MAX_NUM_ENVS}\] \(MAX_NUM_ENVS\)"):
+        FleetVectorEnv(num_envs=n)  # 10**7: MemoryError; 2**63: numpy's text
+
+
+@pytest.mark.parametrize(
+    "bad, error",
+    [
+        (lambda a: a.astype(np.complex128) + 1j, ue.ArgumentTypeError),
+        (lambda a: a.astype(np.complex128), ue.ArgumentTypeError),  # zero imaginary parts: still complex
+        (lambda a: a.astype(bool), ue.ArgumentTypeError),
+        (lambda a: a.astype(str), ue.ArgumentTypeError),
+        (lambda a: a.tolist()[:-1], ue.ArgumentError),
+    ],
+)
+def test_fleet_vector_env_refuses_complex_and_other_non_real_actions(bad, error):
+    from uavplan_env.envs.fleet_vector import FleetVectorEnv
+
+    vec = FleetVectorEnv(2)
+    vec.reset(seed=0)
+    a = np.zeros((2, vec.n_uav, 3))
+    with pytest.raises(error, match="actions"):
+        vec.step(bad(a))  # complex was taken (its imaginary part dropped with a ComplexWarning)
+    with pytest.raises(error, match="actions"):
+        vec.step_arrays(bad(a))
+    with pytest.raises(error, match=r"actions\['uav_0'\]"):
+        vec.step({agent: bad(a[:, i]) for i, agent in enumerate(vec.possible_agents)})
+    vec.step(a)  # the env is untouched by the refused calls
+
+
+@pytest.mark.parametrize(
+    "argv, argument, allowed",
+    [
+        (["bench", "single", "--algorithms", ""], "--algorithms is empty", "allowed: a comma list"),
+        (["bench", "single", "--algorithms", " , "], "--algorithms is empty", "allowed: a comma list"),
+        (["train", "--algo", "ppo", "--hyperparams", "n_steps=[1"], "--hyperparams", "n_steps: the value '[1'"),
+        (
+            ["train", "--algo", "ppo", "--hyperparams", "n_steps=!!python/object/apply:os.system ['true']"],
+            "--hyperparams",
+            "is not plain YAML",
+        ),
+        (["train", "--algo", "ppo", "--env-kwargs", "scenario=: :"], "--env-kwargs", "scenario: the value"),
+        (
+            ["train", "--algo", "ppo", "--env-kwargs", "scenario=!!python/name:os.system"],
+            "--env-kwargs",
+            "is not plain YAML",
+        ),
+        (
+            ["bench", "versus", "--agents", "ppo", "--hyperparams", "n_steps=!!python/object:os.system"],
+            "--hyperparams",
+            "is not plain YAML",
+        ),
+        (
+            ["bench", "versus", "--agents", "sdscho,ppo", "--hyperparams", "ppo.bogus=1"],
+            "--hyperparams: ppo has no hyperparameter 'bogus'",
+            "allowed: batch_size",
+        ),
+        (
+            ["bench", "versus", "--agents", "ppo,sac", "--hyperparams", "n_epochs=2"],  # unscoped: every RL agent
+            "--hyperparams: sac has no hyperparameter 'n_epochs'",
+            "allowed:",
+        ),
+        (
+            ["plan", "--algorithm", "astar", "--resolution", "0.05"],
+            "argument --resolution",
+            "into 8.01e+09 nodes; allowed: at most 4000000 nodes (MAX_GRID_NODES), a resolution >= 0.63",
+        ),
+        (
+            ["bench", "single", "--algorithms", "astar", "--resolution", "0.05"],
+            "--resolution (paper-single)",
+            "(MAX_GRID_NODES)",
+        ),
+        (["plan", "--algorithm", "astar", "--time-limit", "1000000"], "--time-limit", "LIMITS['time_limit']"),
+        (["bench", "single", "--algorithms", "astar", "--time-limit", "1000000"], "--time-limit", "(0, 3600]"),
+        (["bench", "bbob", "--budget-multiplier", "1e18"], "--budget-multiplier", "integer >= 1"),
+        (
+            ["bench", "bbob", "--budget-multiplier", str(10**18)],
+            "--budget-multiplier",
+            "(the limit LIMITS['budget_multiplier'])",
+        ),
+        (["bench", "bbob", "--dims", "7"], "--dims: 7 not in the COCO archive's bbob suite", "pass --no-coco"),
+        (["bench", "bbob", "--dims", "5,41"], "--dims: 41 not in", "allowed with the archive: 2, 3, 5, 10, 20, 40"),
+        (
+            ["train", "--algo", "ppo", "--env", "uavplan/MultiUAVPath-v0", "--env-kwargs", "fleet_size=[1, 3]"],
+            "fleet_size: got [1, 3]; SB3 trains a fleet through SuperSuit",
+            "train a varying fleet with --algo mappo or ippo",
+        ),
+    ],
+)
+def test_issue29_cli_cases_are_one_line_exit_2(capsys, tmp_path, monkeypatch, argv, argument, allowed):
+    monkeypatch.chdir(tmp_path)  # nothing may be left in the current directory (cocoex wrote ./exdata)
+    argv = [*argv, "--out", str(tmp_path / "o")] if argv[0] in ("plan", "bench", "train") else argv
+    t0 = time.perf_counter()
+    code, out, err = _cli(capsys, *argv)
+    assert code == 2 and "Traceback" not in err + out, (code, err[-2000:])
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and argument in lines[0] and allowed in lines[0], err
+    assert time.perf_counter() - t0 < 30  # refused up front, before any run
+    assert not (tmp_path / "o" / "results.csv").exists()
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name != "o") == []  # no ./exdata
+
+
+@pytest.mark.parametrize("kind", ["invalid-utf8", "directory", "torn", "short-row"])
+def test_a_broken_results_csv_is_one_error_for_report_and_repaired_or_refused_by_resume(tmp_path, capsys, kind):
+    from baselines.bench.runner import run_benchmark
+    from baselines.bench.store import RESULTS, read_results
+    from baselines.cli import main
+
+    toy, out = _toy(), tmp_path / "o"
+    assert run_benchmark(toy.toy_args(out, "--backend", "serial")) == 0
+    clean = toy.stable_rows(out)
+    path = out / RESULTS
+    lines = path.read_bytes().splitlines(keepends=True)
+    if kind == "invalid-utf8":
+        path.write_bytes(lines[0] + b"\xff\xfe" + b"".join(lines[1:]))
+        expect = "is not UTF-8 text (byte"
+    elif kind == "directory":
+        path.unlink()
+        path.mkdir()
+        expect = "is not a regular file"
+    elif kind == "torn":  # the last row cut mid-line, as a killed writer leaves it
+        path.write_bytes(b"".join(lines[:-1]) + lines[-1][:25])
+        expect = f"line {len(lines)}: the last line is cut short (torn: 25 characters without a newline)"
+    else:  # a cut row followed by a newline (a later append): fewer fields than the header
+        path.write_bytes(b"".join(lines[:-1]) + lines[-1][:25] + b"\n")  # 5 of 11 fields
+        expect = f"line {len(lines)}: 5 fields, the header has 11"
+    capsys.readouterr()
+    assert main(["bench", "report", "--out", str(out), "--no-figures"]) == 2  # was accepted (11 of 12 rows)
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and expect in err and "Traceback" not in err, err
+    with pytest.raises(ue_bench_error(), match="line|UTF-8|regular file"):
+        read_results(out)
+    code = run_benchmark(toy.toy_args(out, "--backend", "serial", "--resume"))
+    err = capsys.readouterr().err
+    if kind in ("invalid-utf8", "directory"):  # not a file this command wrote: refused, left as it is
+        assert code == 2 and len(err.strip().splitlines()) == 1 and expect in err
+    else:  # dropped with a note, the run done again, the file whole
+        assert code == 0 and "1 stored row(s) dropped" in err and expect in err
+        assert toy.stable_rows(out) == clean
+        assert path.read_bytes().endswith(b"\n") and len(read_results(out)) == 12
+
+
+def ue_bench_error():
+    from baselines.bench.spec import BenchError
+
+    return BenchError
+
+
+def test_a_killed_pool_worker_is_one_line_and_keeps_the_runs_so_far(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from baselines.bench.store import read_results
+
+    here, out = Path(__file__).parent, tmp_path / "o"
+    code = (
+        f"import sys; sys.path.insert(0, {str(here)!r}); import test_bench_engine as t; from pathlib import Path;"
+        "from baselines.bench.runner import run_benchmark;"
+        f"sys.exit(run_benchmark(t.toy_args(Path({str(out)!r}), '--runs', '6', '--delay', '0.3', '--workers', '2')))"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline:
+            if (out / "results.csv").exists() and len((out / "results.csv").read_bytes().splitlines()) >= 3:
+                break
+            time.sleep(0.05)
+        workers = _spawned_children(proc.pid)
+        assert workers, "no pool worker found"
+        os.kill(workers[0], signal.SIGKILL)  # as the out-of-memory killer would
+        err = proc.communicate(timeout=120)[1].decode()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 1 and "Traceback" not in err, err[-3000:]
+    assert len(err.strip().splitlines()) == 1 and "a worker process died" in err and "--resume" in err, err
+    rows = read_results(out)  # the runs finished before the kill are kept, whole
+    assert 2 <= len(rows) < 24
+
+
+def _spawned_children(pid: int) -> list[int]:
+    """The multiprocessing ``spawn`` workers among the children of process ``pid`` (from /proc)."""
+    from pathlib import Path
+
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            cmd = (stat.parent / "cmdline").read_bytes()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and b"spawn_main" in cmd:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def test_a_grid_file_that_is_not_npy_is_named_without_echoing_its_bytes(tmp_path):
+    secret = b"SECRET-CONTENT-0123456789"
+    cases = {
+        "text.npy": (secret, "is not a .npy file (no NumPy magic string at its start)"),
+        "header.npy": (b"\x93NUMPY\x01\x00\x10\x00{" + secret + b"}", "has a damaged .npy header (format version 1.0)"),
+    }
+    for name, (data, expect) in cases.items():
+        (tmp_path / name).write_bytes(data)
+        toml = tmp_path / f"{name}.toml"
+        toml.write_text(_toml_text() + f'[terrain]\ngrid = "{tmp_path / name}"\ngrid_extent = [0, 100, 0, 100]\n')
+        with pytest.raises(ue.ScenarioError) as info:
+            ue.load_scenario(toml)
+        msg = str(info.value)
+        assert expect in msg and "SECRET" not in msg and "NUMPY" not in msg, msg
+
+
+def _model_folder(tmp_path, run: dict):
+    import json
+    import zipfile
+
+    folder = tmp_path / "model"
+    folder.mkdir()
+    (folder / "run.json").write_text(json.dumps(run))
+    with zipfile.ZipFile(folder / "model.zip", "w") as z:
+        z.writestr("data", "{}")
+    return folder
+
+
+@pytest.mark.parametrize("env_id", ["mod:uavplan/UAVPath-v0", "this:uavplan/UAVPath-v0", "os:uavplan/UAVPath-v0"])
+def test_a_model_folder_cannot_make_evaluate_import_a_module(tmp_path, capsys, monkeypatch, env_id):
+    folder = _model_folder(tmp_path, {"algo": "ppo", "env_id": env_id})
+    marker = tmp_path / "ran"
+    (folder / "mod.py").write_text(f"open({str(marker)!r}, 'w').write('ran')\n")
+    monkeypatch.chdir(folder)  # run from inside the folder: its mod.py would be importable
+    monkeypatch.syspath_prepend(str(folder))
+    code, out, err = _cli(capsys, "evaluate", "--model", str(folder), "--episodes", "1")
+    assert code == 2 and len(err.strip().splitlines()) == 1, err
+    assert f"env_id {env_id!r} is not a uavplan env id" in err and "--trust-model" in err
+    assert not marker.exists()
+
+
+def test_model_folder_env_ids_of_our_own_are_accepted():
+    from baselines.errors import ModelTrustError
+    from baselines.rl.safeload import check_env_id
+
+    for env_id in ("uavplan/UAVPath-v0", "uavplan_env:uavplan/UAVPathOneShot-v0", "uavplan/MultiUAVPath-v0"):
+        check_env_id(env_id, "run.json", trust=False)
+    with pytest.raises(ModelTrustError):
+        check_env_id("uavplan_env:mod:x", "run.json", trust=False)
+    check_env_id("mod:uavplan/UAVPath-v0", "run.json", trust=True)  # the user trusts the folder
+
+
+@pytest.mark.parametrize(
+    "net_arch, expect", [([1e6, 1e6], "layer width 1000000.0 is not an integer"), ([10**6, 10**6], "1e+12 weights")]
+)
+def test_a_model_folder_net_arch_is_bounded(tmp_path, capsys, net_arch, expect):
+    run = {
+        "algo": "ppo",
+        "env_id": "uavplan/UAVPathOneShot-v0",
+        "hyperparams": {"policy_kwargs": {"net_arch": net_arch}},
+    }
+    folder = _model_folder(tmp_path, run)
+    rss0 = resource_maxrss()
+    code, out, err = _cli(capsys, "evaluate", "--model", str(folder), "--episodes", "1")
+    assert code == 2 and len(err.strip().splitlines()) == 1 and expect in err and "MAX_POLICY_WEIGHTS" in err, err
+    assert resource_maxrss() - rss0 < 1 << 30  # no 4 TB allocation attempted
+
+
+def resource_maxrss() -> int:
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024

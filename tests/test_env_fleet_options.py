@@ -145,7 +145,7 @@ def test_team_reward_is_the_fleet_reward_shared_equally():
 def test_bad_option_values_and_single_uav_envs_refuse_fleet_options():
     import gymnasium as gym
 
-    with pytest.raises(EnvConfigError, match="teammate_radius must be None or a finite number > 0"):
+    with pytest.raises(EnvConfigError, match=r"teammate_radius must be None or a number in \(0, 1e\+10\]"):
         multi_uav_v0.parallel_env(teammate_radius=0)
     with pytest.raises(EnvConfigError, match="agent_id must be True or False"):
         multi_uav_v0.parallel_env(agent_id=1)

@@ -108,7 +108,7 @@ def test_disabled_autoreset_needs_a_masked_reset():
 
 
 def test_arguments_and_actions_are_checked():
-    with pytest.raises(EnvConfigError, match="num_envs must be an int >= 1"):
+    with pytest.raises(EnvConfigError, match=r"num_envs must be an int in \[1, 65536\]"):
         FleetVectorEnv(0)
     with pytest.raises(EnvConfigError, match="autoreset_mode must be one of"):
         FleetVectorEnv(2, autoreset_mode="NextStep")

@@ -554,3 +554,145 @@ def _env_case(kwargs: dict) -> None:
     finally:
         env.close()
     assert time.perf_counter() - t0 < CASE_SECONDS and _peak_ok(rss0)
+
+
+# ----------------------------------------------------------------------------- issue 29: public array arguments
+# Each public call below gets each hostile value in turn; it must end in a valid result or ONE error of
+# the package's classes whose message names the argument (numpy's "could not convert string to float",
+# "setting an array element with a sequence" and a dropped imaginary part named nothing).
+_HOSTILE = {
+    "str": "abc",
+    "none": None,
+    "ragged": [[1.0, 2.0], [3.0]],
+    "complex": np.array([1 + 1j, 2, 3]),
+    "complex-real": np.zeros(3, dtype=complex),
+    "bool": True,
+    "bools": np.ones(3, dtype=bool),
+    "shape": np.zeros((2, 2, 2, 2, 2)),
+    "strings": ["a", "b", "c"],
+    "dict": {"a": 1},
+    "object": [object(), 1, 2],
+}
+
+
+def _sphere(X):
+    return (np.asarray(X) ** 2).sum(axis=1)
+
+
+def _api_cases() -> dict[str, tuple]:
+    """name -> (call(value), the argument name its error must give)."""
+    import gymnasium as gym
+
+    import optimizers
+    from uavplan_env import multi_uav_v0
+    from uavplan_env.envs.fleet_vector import FleetVectorEnv
+
+    sc = ue.load_scenario("paper-single")
+    w, cost, prob = ue.World(sc), ue.PathCost(sc), ue.PlanningProblem(sc)
+    W0 = prob.straight_line()
+
+    def env(name):
+        e = gym.make(name)
+        e.reset(seed=0)
+        return e
+
+    def vec():
+        e = FleetVectorEnv(2)
+        e.reset(seed=0)
+        return e
+
+    def fleet():
+        e = multi_uav_v0.parallel_env()
+        e.reset(seed=0)
+        return e
+
+    def told(v):
+        o = optimizers.create("pso", -1.0, 1.0, dim=3, pop_size=3)
+        o.ask()
+        o.tell(v)
+
+    single, oneshot, fv, pz = env("uavplan/UAVPath-v0"), env("uavplan/UAVPathOneShot-v0"), vec(), fleet()
+    # valid calls first: loading the compiled kernels is not a case's own time, which the bound guards
+    w.segments_free([[1, 1, 1]], [[2, 2, 2]], None), w.segment_ok([1, 1, 1], [2, 2, 2]), cost(W0)
+    single.step(single.action_space.sample()), oneshot.step(oneshot.action_space.sample())
+    fv.step(np.zeros((2, fv.n_uav, 3))), pz.step({a: np.zeros(3) for a in pz.agents})
+    oneshot.reset(seed=0), fv.reset(seed=0), pz.reset(seed=0)
+    return {
+        "World.points_free": (lambda v: w.points_free(v), "P"),
+        "World.clearance": (lambda v: w.clearance(v), "P"),
+        "World.segments_free A": (lambda v: w.segments_free(v, [[1, 1, 1]]), "A"),
+        "World.segments_free B": (lambda v: w.segments_free([[1, 1, 1]], v), "B"),
+        "World.segments_free resolution": (lambda v: w.segments_free([[1, 1, 1]], [[2, 2, 2]], v), "resolution"),
+        "World.segment_ok a": (lambda v: w.segment_ok(v, [1, 1, 1]), "a"),
+        "World.segment_ok resolution": (lambda v: w.segment_ok([1, 1, 1], [2, 2, 2], v), "resolution"),
+        "World.ground": (lambda v: w.ground(v, 1.0), "x"),
+        "World margin": (lambda v: ue.World(sc, margin=v), "margin"),
+        "World uav": (lambda v: ue.World(sc, uav=v), "uav"),
+        "PathCost waypoints": (lambda v: cost(v), "waypoints"),
+        "PathCost active": (lambda v: cost(W0, active=v), "active"),
+        "PathCost.score_polylines": (lambda v: cost.score_polylines(v), "polylines"),
+        "PlanningProblem X": (lambda v: prob(v), "X"),
+        "PlanningProblem.decode": (lambda v: prob.decode(v), "X"),
+        "PlanningProblem.encode": (lambda v: prob.encode(v), "waypoints"),
+        "PlanningProblem.evaluate": (lambda v: prob.evaluate(v), "X"),
+        "minimize lower": (lambda v: optimizers.minimize(_sphere, v, 1.0, dim=3, max_evals=60), "lower"),
+        "minimize upper": (lambda v: optimizers.minimize(_sphere, -1.0, v, dim=3, max_evals=60), "upper"),
+        "minimize pop_size": (
+            lambda v: optimizers.minimize(_sphere, -1.0, 1.0, dim=3, max_evals=60, pop_size=v),
+            "pop_size",
+        ),
+        "minimize max_evals": (lambda v: optimizers.minimize(_sphere, -1.0, 1.0, dim=3, max_evals=v), "max_evals"),
+        "minimize dim": (lambda v: optimizers.minimize(_sphere, -1.0, 1.0, dim=v, max_evals=60), "dim"),
+        "minimize objective": (lambda v: optimizers.minimize(lambda X: v, -1.0, 1.0, dim=3, max_evals=60), "objective"),
+        "create lower": (lambda v: optimizers.create("cmaes", v, 1.0, dim=3), "lower"),
+        "Optimizer.tell": (told, "fitness"),
+        "UAVPath step": (lambda v: single.step(v), "action"),
+        "UAVPathOneShot step": (lambda v: oneshot.step(v), "action"),
+        "UAVPath reset seed": (lambda v: single.reset(seed=v), "seed"),
+        "UAVPath reset options": (lambda v: single.reset(options=v), "options"),
+        "FleetVectorEnv step": (lambda v: fv.step(v), "actions"),
+        "FleetVectorEnv step_arrays": (lambda v: fv.step_arrays(v), "actions"),
+        "FleetVectorEnv reset seed": (lambda v: fv.reset(seed=v), "seed"),
+        "FleetVectorEnv reset options": (lambda v: fv.reset(options=v), "options"),
+        "FleetVectorEnv num_envs": (lambda v: FleetVectorEnv(v), "num_envs"),
+        "FleetParallelEnv step": (lambda v: pz.step({a: v for a in pz.agents} if pz.agents else v), "actions"),
+        "FleetParallelEnv reset seed": (lambda v: pz.reset(seed=v), "seed"),
+    }
+
+
+@pytest.fixture(scope="module")
+def api_cases():
+    return _api_cases()
+
+
+_API_NAMES = [
+    "World.points_free", "World.clearance", "World.segments_free A", "World.segments_free B",
+    "World.segments_free resolution", "World.segment_ok a", "World.segment_ok resolution", "World.ground",
+    "World margin", "World uav", "PathCost waypoints", "PathCost active", "PathCost.score_polylines",
+    "PlanningProblem X", "PlanningProblem.decode", "PlanningProblem.encode", "PlanningProblem.evaluate",
+    "minimize lower", "minimize upper", "minimize pop_size", "minimize max_evals", "minimize dim",
+    "minimize objective", "create lower", "Optimizer.tell", "UAVPath step", "UAVPathOneShot step",
+    "UAVPath reset seed", "UAVPath reset options", "FleetVectorEnv step", "FleetVectorEnv step_arrays",
+    "FleetVectorEnv reset seed", "FleetVectorEnv reset options", "FleetVectorEnv num_envs",
+    "FleetParallelEnv step", "FleetParallelEnv reset seed",
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("name", _API_NAMES)
+def test_fuzz_public_arguments_get_one_named_error(api_cases, name):
+    import warnings
+
+    from optimizers.errors import OptimizerError
+
+    call, argument = api_cases[name]
+    for kind, value in _HOSTILE.items():
+        t0 = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # numpy's ComplexWarning (an imaginary part dropped) is a failure
+            try:
+                call(value)
+            except (ue.UavplanEnvError, OptimizerError) as exc:
+                msg = str(exc)
+                assert argument in msg and "\n" not in msg and len(msg) < 1000, (name, kind, msg)
+                assert "could not convert" not in msg and "inhomogeneous" not in msg, (name, kind, msg)
+        assert time.perf_counter() - t0 < CASE_SECONDS, (name, kind)

@@ -109,7 +109,7 @@ speed = 1.5
         (
             "speed",
             0.0,
-            r"uav_speed\[1\] \(TOML uav\[1\]\.speed\): out of range, got 0\.0; allowed: \(0\.0, 1000000000\.0\]",
+            r"uav_speed\[1\] \(TOML uav\[1\]\.speed\): out of range, got 0\.0; allowed: \(1e-06, 1000000\.0\]",
         ),
         ("speed", "fast", r"uav_speed\[1\] \(TOML uav\[1\]\.speed\): expected a number, got 'fast'"),
         (

@@ -40,6 +40,10 @@ _LAZY: dict[str, str] = {
     "to_lonlat": "uavplan_env.scenario.geo",
     "World": "uavplan_env.world",
     "FleetVectorEnv": "uavplan_env.envs.fleet_vector",
+    "UavplanEnvError": "uavplan_env.errors",
+    "ArgumentError": "uavplan_env.errors",
+    "ArgumentTypeError": "uavplan_env.errors",
+    "EnvConfigError": "uavplan_env.errors",
 }
 # Subpackages and modules reachable as attributes (``ue.render``, ``ue.multi_uav_v0``), loaded on first use.
 _SUBMODULES = ("scenario", "world", "cost", "render", "envs", "multi_uav_v0", "registration")

@@ -49,6 +49,7 @@ import numpy as np
 
 from baselines.bench.runner import Plan, common_fingerprint, make_specs, parse_names
 from baselines.bench.spec import BenchError, RunOutcome, RunSpec
+from baselines.cliargs import bounded_int
 
 NAME = "bbob"
 HELP = "BBOB f1-f24 through ioh (IOHprofiler and COCO archives, ECDF, AOCC, ERT)"
@@ -99,7 +100,10 @@ def add_arguments(p: Any) -> None:
     p.add_argument("--dims", default="5,10", help="dimensions, e.g. 2,3,5,10,20,40 (default 5,10)")
     p.add_argument("--instances", default="1-3", help="BBOB instance ids (default 1-3)")
     p.add_argument(
-        "--budget-multiplier", type=_positive, default=2000, help="evaluations per run = this x dim (default 2000)"
+        "--budget-multiplier",
+        type=bounded_int("budget_multiplier"),
+        default=2000,
+        help="evaluations per run = this x dim (default 2000)",
     )
     p.add_argument("--no-coco", action="store_true", help="do not write the COCO archive (cocoex)")
     p.add_argument("--no-archive", action="store_true", help="write neither archive (results.csv and summary only)")
@@ -108,10 +112,8 @@ def add_arguments(p: Any) -> None:
     p.set_defaults(runs=1, pop_size=None, iterations=None, algorithms=None)
 
 
-def _positive(text: str) -> int:
-    from baselines.cliargs import positive_int
-
-    return positive_int(text)
+#: the dimensions of cocoex's ``bbob`` suite (the COCO archive); ioh's BBOB takes any in 2..100
+COCO_DIMS = (2, 3, 5, 10, 20, 40)
 
 
 def parse_range(text: str, what: str, lo: int, hi: int) -> list[int]:
@@ -154,6 +156,12 @@ def plan(args: Any) -> Plan:
     except ImportError:
         raise BenchError("bench bbob needs the optional library 'ioh': pip install 'uavplan[bbob]'") from None
     coco = not (args.no_coco or args.no_archive) and _have_cocoex()
+    odd = [d for d in dims if d not in COCO_DIMS]
+    if coco and odd:  # cocoex's bbob suite has these dimensions only (checked before anything is written)
+        raise BenchError(
+            f"--dims: {', '.join(map(str, odd))} not in the COCO archive's bbob suite; allowed with the archive: "
+            f"{', '.join(map(str, COCO_DIMS))}; pass --no-coco to run other dimensions in 2..100 with ioh alone"
+        )
     tasks = [task_label(f, i, d) for d in dims for f in funcs for i in insts]
     options = {
         "pop_size": args.pop_size,

@@ -89,6 +89,8 @@ def split_algorithms(text: str | None) -> tuple[list[str], list[str]]:
     if text is None:
         return parse_algorithms(None), []
     names = [k.strip().lower() for k in text.split(",") if k.strip()]
+    if not names:
+        raise BenchError(f"--algorithms is empty (got {text!r}); allowed: a comma list of optimizers and planners")
     planner_names = [n for n in names if planners.is_planner(n)]
     for n in planner_names:
         if n not in planners.available():
@@ -126,6 +128,20 @@ def planner_options(args: Any, planner_names: list[str], scenarios: list[str]) -
     return opts
 
 
+def check_astar_grid(scenario: str, resolution: float | None) -> None:
+    """BenchError naming ``--resolution`` when astar's grid of ``scenario`` would be too large
+    (``None``: the scenario's own resolution, ``default_scale``)."""
+    import uavplan_env as ue
+    from baselines.planners.base import default_scale
+    from baselines.planners.grid import check_grid
+
+    sc = ue.load_scenario(scenario)
+    try:
+        check_grid(sc.box, default_scale(sc)[0] if resolution is None else resolution)
+    except ValueError as exc:
+        raise BenchError(f"--resolution ({scenario}): {exc}") from None
+
+
 def parse_scenarios(text: str | None, default: list[str]) -> tuple[list[str], dict[str, str]]:
     """(task labels, label -> absolute TOML path for file scenarios); BenchError on a bad entry."""
     keys = list(default) if text is None else [k.strip() for k in text.split(",") if k.strip()]
@@ -155,6 +171,8 @@ def plan(args: Any, name: str, module: str, default: list[str]) -> Plan:
         per_algorithm[a] = {"planner": popts}
     specs = []
     for sc in scenarios:
+        if "astar" in planner_names:
+            check_astar_grid(paths.get(sc, sc), popts["resolution"])
         options = {
             "pop_size": args.pop_size,
             "iterations": args.iterations,

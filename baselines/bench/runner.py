@@ -15,6 +15,7 @@ import signal
 import sys
 import threading
 import time
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -218,6 +219,15 @@ def _sweep(name: str, backend: Any, store: Store, specs: list[RunSpec], pending:
         return 130
     except BenchError:
         raise
+    except BrokenProcessPool:  # a worker was killed (SIGKILL, the out-of-memory killer): not a bug of a run
+        bar.close()
+        backend.abort()
+        print(
+            f"uavplan bench {name}: a worker process died (killed by a signal, or out of memory); "
+            f"{len(store.finished)} of {total} runs saved in {store.out}; rerun the same command with --resume to finish",
+            file=sys.stderr,
+        )
+        return 1
     except Exception as exc:
         bar.close()
         print(

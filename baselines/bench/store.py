@@ -18,8 +18,10 @@ run give, keys unique) and so is every run file (:func:`run_file_problem`: it lo
 ``allow_pickle=False`` and holds a 1-D float ``curve``, and ``x`` 1-D float if present); a torn last
 line, a damaged row or run file is dropped (with a note on stderr) and that run is run again.
 Without ``--resume`` an ``--out`` that already holds results is refused; with it, the fingerprint
-must match the one on disk. :func:`read_results` (what ``report`` reads) refuses duplicate keys
-and damaged rows instead of counting them.
+must match the one on disk. :func:`read_results` (what ``report`` reads) refuses duplicate keys,
+damaged rows, a torn last line and lines with the wrong field count instead of counting (or
+silently skipping) them; a ``results.csv`` that is not UTF-8 text or not a regular file is one
+:class:`BenchError` for both.
 """
 
 from __future__ import annotations
@@ -97,15 +99,19 @@ def _format(value: Any) -> Any:
 
 
 def read_results(out: str | Path) -> list[dict[str, str]]:
-    """The complete rows of ``OUT/results.csv`` as dicts of strings (a torn last line is ignored).
+    """The rows of ``OUT/results.csv`` as dicts of strings.
 
-    Raises :class:`BenchError` for a damaged row or a key that appears twice: a report must not
-    count a run twice (``--resume`` repairs both).
+    Raises :class:`BenchError` for a file that is not UTF-8 text or not a regular file, a torn
+    last line, a line with the wrong number of fields, a damaged row or a key that appears twice:
+    a report must not count a run twice, nor miss one silently (``--resume`` repairs all but the
+    first two).
     """
     path = Path(out) / RESULTS
     if not path.exists():
         raise BenchError(f"{path} does not exist: no results to report")
-    rows, _ = _parse(path.read_bytes())
+    rows, _, broken = _parse(_read_results_file(path), path)
+    if broken:
+        raise BenchError(f"{path} {broken[0]}; rerun the sweep with --resume to repair it")
     seen: dict[str, int] = {}
     for i, row in enumerate(rows, start=2):  # line numbers: the header is line 1
         problem = row_problem(row)
@@ -160,17 +166,47 @@ def run_file_problem(path: Path) -> str | None:
     return None
 
 
-def _parse(data: bytes) -> tuple[list[dict[str, str]], list[str]]:
-    """(complete rows, header) of CSV bytes; drops a torn last line."""
+def _read_results_file(path: Path) -> bytes:
+    """The bytes of ``results.csv``; BenchError for a directory, device or FIFO in its place."""
+    import stat
+
+    try:
+        st = os.stat(path)
+        if not stat.S_ISREG(st.st_mode):
+            raise BenchError(f"{path} is not a regular file (a directory, FIFO or device); allowed: a results.csv file")
+        return path.read_bytes()
+    except OSError as exc:
+        raise BenchError(f"{path} cannot be read: {exc.strerror or exc}") from None
+
+
+def _parse(data: bytes, path: Path) -> tuple[list[dict[str, str]], list[str], list[str]]:
+    """(complete rows, header, broken lines) of CSV bytes. A torn last line (no newline) and a
+    line whose field count is not the header's are not rows: each is described in ``broken``
+    ("line N: ..."). Bytes that are not UTF-8 are one BenchError naming the file."""
     if not data:
-        return [], []
-    cut = data.rfind(b"\n") + 1
-    lines = list(csv.reader(io.StringIO(data[:cut].decode("utf-8"))))
-    if not lines:
-        return [], []
-    header, body = lines[0], lines[1:]
-    rows = [dict(zip(header, r, strict=True)) for r in body if len(r) == len(header)]
-    return rows, header
+        return [], [], []
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise BenchError(
+            f"{path} is not UTF-8 text (byte {exc.start}): not a results file this command wrote; "
+            "move it away or choose another --out"
+        ) from None
+    cut = text.rfind("\n") + 1
+    reader = csv.reader(io.StringIO(text[:cut]))
+    lines = [(reader.line_num, r) for r in reader]
+    broken: list[str] = []
+    rows = []
+    header = lines[0][1] if lines else []
+    for i, r in lines[1:]:
+        if len(r) == len(header):
+            rows.append(dict(zip(header, r, strict=True)))
+        else:
+            broken.append(f"line {i}: {len(r)} fields, the header has {len(header)}")
+    if cut < len(text):
+        n = lines[-1][0] + 1 if lines else 1
+        broken.append(f"line {n}: the last line is cut short (torn: {len(text) - cut} characters without a newline)")
+    return rows, header, broken
 
 
 def load_run(out: str | Path, key: str, _cache: dict = {}) -> dict[str, np.ndarray]:  # noqa: B006
@@ -316,12 +352,12 @@ class Store:
             _atomic_write_bytes(self.out / META, (json.dumps(old, indent=2, sort_keys=True) + "\n").encode())
 
     def _recover(self) -> None:
-        data = self.results.read_bytes()
-        rows, header = _parse(data)
+        data = _read_results_file(self.results)
+        rows, header, broken = _parse(data, self.results)
         if header and header != self.columns:
             raise BenchError(f"--resume: {self.results} has columns {header}, this command writes {self.columns}")
         kept: list[dict[str, str]] = []
-        damaged: list[str] = []
+        damaged: list[str] = list(broken)  # a torn or malformed line: dropped, its run (if any) runs again
         for row in rows:
             key = row.get("key", "")
             if key in self.finished:
@@ -342,7 +378,7 @@ class Store:
                 f"{' ...' if len(damaged) > 5 else ''}",
                 file=sys.stderr,
             )
-        if len(kept) != len(rows) or not data.endswith(b"\n") or not header:
+        if len(kept) != len(rows) or broken or not data.endswith(b"\n") or not header:
             text = _csv_line(self.columns) + "".join(_csv_line([r[c] for c in self.columns]) for r in kept)
             _atomic_write_bytes(self.results, text.encode())
 

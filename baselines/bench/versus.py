@@ -236,6 +236,13 @@ def plan(args: Any) -> Plan:
         overrides = _scoped_overrides(parse_pairs(args.hyperparams, "--hyperparams"))
     except SystemExit as exc:
         raise BenchError(str(exc)) from None
+    from baselines.rl import zoo
+
+    for label in (a for a in agents if _kind(a)[0] == "rl"):  # a typo fails now, not after the first runs
+        try:
+            zoo.check_keys(label.split("-")[0], _overrides_for(label, overrides) or {})
+        except ValueError as exc:
+            raise BenchError(f"--hyperparams: {exc}") from None
     from baselines.bench.planning import planner_options
 
     planner_names = [a for a in agents if _kind(a)[0] == "planner"]

@@ -55,12 +55,19 @@ class PlannerSettings:
     seed: int = 0
 
     def __post_init__(self) -> None:
+        from baselines.cliargs import LIMITS
+
         for name in ("time_limit", "resolution"):
             v = getattr(self, name)
             if name == "resolution" and v is None:
                 continue
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise ValueError(f"{name}: got {v!r}; allowed: a finite number > 0")
+        if self.time_limit > LIMITS["time_limit"]:
+            raise ValueError(
+                f"time_limit: got {self.time_limit!r}; allowed: a number in (0, {LIMITS['time_limit']}] "
+                "(seconds per UAV, the limit LIMITS['time_limit'])"
+            )
         if self.objective not in OBJECTIVES:
             raise ValueError(f"objective: got {self.objective!r}; allowed: {' | '.join(OBJECTIVES)}")
         m = self.margin

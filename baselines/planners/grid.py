@@ -32,7 +32,34 @@ import numpy as np
 from baselines.planners.base import PlannerSettings, shortcut
 from uavplan_env.world import World
 
-__all__ = ["plan_one"]
+__all__ = ["MAX_GRID_NODES", "check_grid", "grid_nodes", "plan_one"]
+
+#: Most nodes of the grid (the map box at ``resolution``): each costs ~170 bytes in the search
+#: (~0.7 GB at the cap); ``--resolution 0.05`` on the paper's 100^3 map asked for 59.7 GiB.
+MAX_GRID_NODES = 4_000_000
+
+
+def grid_nodes(box: np.ndarray, resolution: float, layer: float = 1.0) -> float:
+    """Nodes of the grid of ``box`` (3, 2) at ``resolution`` (z steps ``resolution * layer``):
+    prod(floor(span / step) + 1), as a float (no integer overflow for a tiny resolution)."""
+    step = resolution * np.array([1.0, 1.0, layer])
+    return float(np.prod(np.floor((box[:, 1] - box[:, 0]) / step) + 1.0))
+
+
+def check_grid(box: np.ndarray, resolution: float, layer: float = 1.0) -> None:
+    """``ValueError`` naming ``resolution`` when the grid of ``box`` would exceed :data:`MAX_GRID_NODES`
+    (checked before anything is allocated), with the finest resolution the cap allows."""
+    nodes = grid_nodes(box, resolution, layer)
+    if nodes <= MAX_GRID_NODES:
+        return
+    lo, hi = resolution, float((box[:, 1] - box[:, 0]).max()) / min(layer, 1.0) + 1.0  # nodes fall as r grows
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if grid_nodes(box, mid, layer) > MAX_GRID_NODES else (lo, mid)
+    raise ValueError(
+        f"resolution: {resolution:g} world units grids the map box into {nodes:.3g} nodes; allowed: at most "
+        f"{MAX_GRID_NODES} nodes (MAX_GRID_NODES), a resolution >= {hi:.4g} for this map"
+    )
 
 
 def _offsets(tan_climb_max: float, layer: float = 1.0) -> np.ndarray:
@@ -59,6 +86,7 @@ def plan_one(
     layer = min(1.0, world.tan_climb_max * (1.0 - 1e-9)) if sc.units == "m" else 1.0  # module docstring
     step = np.array([r, r, r * layer])
     box = sc.box
+    check_grid(box, r, layer)
     n = np.floor((box[:, 1] - box[:, 0]) / step).astype(int) + 1
     axes = [box[i, 0] + step[i] * np.arange(n[i]) for i in range(3)]
     X, Y, Z = np.meshgrid(*axes, indexing="ij")

@@ -30,7 +30,15 @@ import numpy as np
 from baselines.errors import ModelTrustError
 from baselines.rl.vec import NORMALIZER_NPZ
 
-__all__ = ["TRUST_HINT", "ModelTrustError", "load_normalizer", "load_trained", "read_run_json", "zip_data"]
+__all__ = [
+    "TRUST_HINT",
+    "ModelTrustError",
+    "check_env_id",
+    "load_normalizer",
+    "load_trained",
+    "read_run_json",
+    "zip_data",
+]
 
 #: how the user says "run code from this folder"
 TRUST_HINT = (
@@ -138,6 +146,21 @@ def read_run_json(folder: str | Path) -> dict[str, Any]:
     return info
 
 
+def check_env_id(env_id: str, path: Path, trust: bool) -> None:
+    """Refuse a ``run.json`` ``env_id`` that would import a module: Gymnasium imports the module named
+    before a colon (``"mod:uavplan/UAVPath-v0"`` runs ``mod.py`` from the current directory, e.g. one
+    shipped in the folder). Without trust only the uavplan ids, bare or after ``uavplan_env:``."""
+    from uavplan_env.registration import FAMILIES
+
+    ids = [i for fam in FAMILIES for i in fam.ids]
+    if trust or env_id in ids or (env_id.startswith("uavplan_env:") and env_id.split(":", 1)[1] in ids):
+        return
+    raise ModelTrustError(
+        f"{path}: env_id {env_id[:200]!r} is not a uavplan env id; allowed: {', '.join(ids)} (optionally "
+        f"prefixed 'uavplan_env:'); refused: a 'module:' prefix would import that module; {TRUST_HINT}"
+    )
+
+
 def zip_data(model_file: str | Path) -> tuple[dict[str, Any], list[str]]:
     """``(plain, pickled)`` of ``model.zip``'s ``data``: JSON entries as read; names of the cloudpickled ones.
 
@@ -194,6 +217,7 @@ def load_trained(folder: str | Path, device: str = "cpu", trust_model: bool = Fa
 
     folder = Path(folder)
     info = read_run_json(folder)
+    check_env_id(info["env_id"], folder / "run.json", trust)
     model_file = folder / "model.zip"
     algo = info["algo"]
     if trust:

@@ -102,6 +102,14 @@ def make_env(
 
     if isinstance(n_envs, bool) or not 1 <= int(n_envs) <= LIMITS["n_envs"]:
         raise ValueError(f"n_envs must be an integer in [1, {LIMITS['n_envs']}] (LIMITS['n_envs']), got {n_envs}")
+    fleet_size = (env_kwargs or {}).get("fleet_size")
+    if is_fleet_id(env_id) and fleet_size is not None:
+        # SuperSuit's per-agent vector env needs every agent in every step (its AssertionError otherwise)
+        raise ValueError(
+            f"fleet_size: got {fleet_size!r}; SB3 trains a fleet through SuperSuit, which needs "
+            "every UAV in every step and has no per-agent mask; allowed: fleet_size None here (train a "
+            "varying fleet with --algo mappo or ippo, or on FleetTorchEnv)"
+        )
     return make_vec_env(
         env_factories(env_id, n_envs, env_kwargs, wrapper),
         is_fleet_id(env_id),

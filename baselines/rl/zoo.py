@@ -37,11 +37,27 @@ from typing import Any
 
 import yaml
 
-__all__ = ["ALGOS", "SPECIAL_KEYS", "hyperparams_path", "load_hyperparams", "parse_override", "split_hyperparams"]
+__all__ = [
+    "ALGOS",
+    "MAX_POLICY_WEIGHTS",
+    "SPECIAL_KEYS",
+    "check_keys",
+    "check_net_arch",
+    "hyperparams_path",
+    "load_hyperparams",
+    "parse_override",
+    "split_hyperparams",
+]
 
 ALGOS = ("ppo", "sac", "td3")
 # keys the trainer consumes itself (rl-zoo3 names); all others are algorithm constructor kwargs
 SPECIAL_KEYS = ("n_timesteps", "n_envs", "policy", "normalize", "noise_type", "noise_std")
+#: most weights a policy's ``net_arch`` may ask for (float32: 400 MB per network), counted between its
+#: hidden layers plus :data:`MAX_IO_WIDTH` per hidden unit for the input and output layers
+MAX_POLICY_WEIGHTS = 100_000_000
+#: the input / output width :func:`check_net_arch` charges per hidden unit (the default observation
+#: of every uavplan env is far narrower)
+MAX_IO_WIDTH = 1024
 _ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU", "gelu": "GELU", "silu": "SiLU"}
 
 
@@ -123,6 +139,8 @@ def split_hyperparams(hp: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any
         if not isinstance(pk, dict):
             raise ValueError(f"policy_kwargs must be a YAML mapping (e.g. {{net_arch: [64, 64]}}), got {pk!r}")
         pk = dict(pk)
+        if "net_arch" in pk:
+            check_net_arch(pk["net_arch"])
         act = pk.get("activation_fn")
         if isinstance(act, str):
             name = _ACTIVATIONS.get(act.lower())
@@ -143,7 +161,49 @@ def parse_override(text: str) -> tuple[str, Any]:
     key = key.strip()
     if not key:
         raise ValueError(f"hyperparameter override {text!r} has an empty key")
-    return key, yaml.safe_load(raw)
+    try:
+        return key, yaml.safe_load(raw)  # safe: a !!python/... tag is a ConstructorError, never run
+    except (yaml.YAMLError, RecursionError) as exc:
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ValueError(
+            f"{key}: the value {raw[:80]!r} is not plain YAML ({first}); allowed: numbers, strings, lists, mappings"
+        ) from None
+
+
+def check_keys(algo: str, hp: dict[str, Any]) -> None:
+    """``ValueError`` naming the first key of ``hp`` that is neither a :data:`SPECIAL_KEYS` entry nor a
+    keyword of the stable-baselines3 class of ``algo`` (so a typo fails before any run, not after one)."""
+    import inspect
+
+    from baselines.rl.train import ALGORITHMS
+
+    algo = _check_algo(algo)
+    cls: Any = ALGORITHMS()[algo]
+    params = {p for p in inspect.signature(cls).parameters if not p.startswith("_")} - {"env", "kwargs"}
+    allowed = set(SPECIAL_KEYS) | params
+    for key in hp:
+        if key not in allowed:
+            raise ValueError(f"{algo} has no hyperparameter {key!r}; allowed: {', '.join(sorted(allowed))}")
+
+
+def check_net_arch(net_arch: Any) -> None:
+    """``ValueError`` unless ``net_arch`` (``policy_kwargs.net_arch``: a list of layer widths, or a
+    mapping of such lists, e.g. ``{pi: [64], vf: [64]}``) has integer widths >= 1 and at most
+    :data:`MAX_POLICY_WEIGHTS` weights between its hidden layers (``[1e6, 1e6]`` asked for 4 TB)."""
+    lists = list(net_arch.values()) if isinstance(net_arch, dict) else [net_arch]
+    allowed = f"lists of integer layer widths >= 1 with at most {MAX_POLICY_WEIGHTS} weights (MAX_POLICY_WEIGHTS)"
+    weights = 0
+    for widths in lists:
+        if not isinstance(widths, (list, tuple)):
+            raise ValueError(f"policy_kwargs.net_arch: got {widths!r}; allowed: {allowed}")
+        for w in widths:
+            if isinstance(w, bool) or not isinstance(w, int) or w < 1:
+                raise ValueError(
+                    f"policy_kwargs.net_arch: layer width {w!r} is not an integer >= 1; allowed: {allowed}"
+                )
+        weights += sum(a * b for a, b in zip(widths, widths[1:], strict=False)) + sum(widths) * MAX_IO_WIDTH
+    if weights > MAX_POLICY_WEIGHTS:
+        raise ValueError(f"policy_kwargs.net_arch: {net_arch!r} has about {weights:.3g} weights; allowed: {allowed}")
 
 
 def _schedule(key: str, value: str):

@@ -120,8 +120,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from uavplan_env._arrays import float_array
 from uavplan_env._backend import numba_available, select_backend
 from uavplan_env.cost.raw import RawTerms
+from uavplan_env.errors import ArgumentError
 from uavplan_env.scenario import Scenario, load_scenario
 from uavplan_env.scenario.fields import shorten
 from uavplan_env.scenario.terrain import Terrain
@@ -271,16 +273,14 @@ class PathCost:
         return self.terrain.height(x, y)
 
     def _check(self, waypoints: ArrayLike) -> np.ndarray:
-        W = np.asarray(waypoints, dtype=np.float64)
         want = (self.n_uav, self.n_waypoints, 3)
+        W = float_array(waypoints, "waypoints", f"(pop, {want[0]}, {want[1]}, 3) or {want} real coordinates")
         if W.ndim == 3:
             W = W[None]
         if W.ndim != 4 or W.shape[1:] != want:
-            raise ValueError(
-                f"waypoints: expected shape (pop, {want[0]}, {want[1]}, 3) or {want}, got {np.shape(waypoints)}"
-            )
+            raise ArgumentError(f"waypoints: expected shape (pop, {want[0]}, {want[1]}, 3) or {want}, got {W.shape}")
         if not np.all(np.isfinite(W)):
-            raise ValueError("waypoints: contains NaN or inf; allowed: finite coordinates")
+            raise ArgumentError("waypoints: contains NaN or inf; allowed: finite coordinates")
         return W
 
     def control_points(self, waypoints: ArrayLike) -> np.ndarray:
@@ -305,19 +305,22 @@ class PathCost:
         """``active`` (None, or bool (n_uav,) / (pop, n_uav)) checked and broadcast to (pop, n_uav)."""
         if active is None:
             return None
-        A = np.asarray(active)
         want = f"({self.n_uav},) or ({pop}, {self.n_uav})"
+        try:
+            A = np.asarray(active)
+        except (ValueError, TypeError):  # ragged nesting
+            raise ArgumentError(f"active: got {shorten(active)}; allowed: None or a bool array {want}") from None
         if A.dtype != np.bool_:
-            raise ValueError(
+            raise ArgumentError(
                 f"active: expected a bool array, got dtype {A.dtype}; allowed: None (every UAV) or bool "
                 f"of shape {want}, True where the UAV flies"
             )
         if A.shape not in ((self.n_uav,), (pop, self.n_uav)):
-            raise ValueError(f"active: expected shape {want}, got {A.shape}; allowed: None or a bool array {want}")
+            raise ArgumentError(f"active: expected shape {want}, got {A.shape}; allowed: None or a bool array {want}")
         A = np.broadcast_to(A, (pop, self.n_uav))
         empty = np.flatnonzero(~A.any(axis=1))
         if empty.size:
-            raise ValueError(
+            raise ArgumentError(
                 f"active: fleet(s) {shorten(empty.tolist())} have no active UAV; allowed: at least one True per fleet"
             )
         return A
@@ -358,22 +361,24 @@ class PathCost:
         which changes no sample)."""
 
         def fleet(f: Any, where: str) -> list[np.ndarray]:
+            if not isinstance(f, (list, tuple, np.ndarray)):
+                raise ArgumentError(f"{where}: got {shorten(f)}; allowed: one polyline (k, 3) per UAV ({self.n_uav})")
             if len(f) != self.n_uav:
-                raise ValueError(f"{where}: expected one polyline per UAV ({self.n_uav}), got {len(f)}")
+                raise ArgumentError(f"{where}: expected one polyline per UAV ({self.n_uav}), got {len(f)}")
             out = []
             for u, line in enumerate(f):
-                a = np.asarray(line, dtype=np.float64)
+                a = float_array(line, f"{where}[{u}]", "a polyline (k >= 2, 3) of real coordinates")
                 if a.ndim != 2 or a.shape[1] != 3 or a.shape[0] < 2:
-                    raise ValueError(f"{where}[{u}]: expected shape (k >= 2, 3), got {a.shape}")
+                    raise ArgumentError(f"{where}[{u}]: expected shape (k >= 2, 3), got {a.shape}")
                 if not np.all(np.isfinite(a)):
-                    raise ValueError(f"{where}[{u}]: contains NaN or inf; allowed: finite coordinates")
+                    raise ArgumentError(f"{where}[{u}]: contains NaN or inf; allowed: finite coordinates")
                 tol = 1e-9 * float(np.ptp(self.scenario.box, axis=1).max())
                 for end, want, name in (
                     (a[0], self.compiled.starts[u], "start"),
                     (a[-1], self.compiled.goals[u], "goal"),
                 ):
                     if np.abs(end - want).max() > tol:
-                        raise ValueError(
+                        raise ArgumentError(
                             f"{where}[{u}]: must {'begin' if name == 'start' else 'end'} at the UAV's "
                             f"{name} {want.tolist()}, got {end.tolist()}"
                         )
@@ -389,7 +394,7 @@ class PathCost:
         elif isinstance(polylines, (list, tuple)):
             fleets = [fleet(f, f"polylines[{p}]") for p, f in enumerate(polylines)]
         else:
-            raise ValueError(
+            raise ArgumentError(
                 f"polylines: expected one fleet (n_uav polylines of shape (k, 3)) or a list of fleets, "
                 f"got {type(polylines).__name__}"
             )

@@ -23,8 +23,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from uavplan_env._arrays import float_array
 from uavplan_env.cost import objectives as mo
 from uavplan_env.cost.path_cost import CostResult, PathCost
+from uavplan_env.errors import ArgumentError
 from uavplan_env.scenario import Scenario, load_scenario
 from uavplan_env.world import spline
 
@@ -111,11 +113,11 @@ class PlanningProblem:
 
     def decode(self, X: ArrayLike) -> np.ndarray:
         """(pop, dim) or (dim,) -> (pop, n_uav, n_waypoints, 3) waypoints."""
-        X = np.asarray(X, dtype=np.float64)
+        X = float_array(X, "X", f"decision vectors (pop, {self.dim}) or ({self.dim},) of real numbers")
         if X.ndim == 1:
             X = X[None]
         if X.ndim != 2 or X.shape[1] != self.dim:
-            raise ValueError(f"X: expected shape (pop, {self.dim}) or ({self.dim},), got {np.shape(X)}")
+            raise ArgumentError(f"X: expected shape (pop, {self.dim}) or ({self.dim},), got {X.shape}")
         V = X.reshape((X.shape[0],) + self.var_shape)
         if self.encoding == "free":
             return V
@@ -128,13 +130,11 @@ class PlanningProblem:
         """(pop, n_uav, n_waypoints, 3) or (n_uav, n_waypoints, 3) -> (pop, dim). For "corridor"
         this is the projection onto the encoding: the lateral offset and the altitude of each
         waypoint (its position along the axis is fixed by the encoding)."""
-        W = np.asarray(waypoints, dtype=np.float64)
+        W = float_array(waypoints, "waypoints", f"(pop, {self.shape[0]}, {self.shape[1]}, 3) real coordinates")
         if W.ndim == 3:
             W = W[None]
-        if W.shape[1:] != self.shape:
-            raise ValueError(
-                f"waypoints: expected shape (pop, {self.shape[0]}, {self.shape[1]}, 3), got {np.shape(waypoints)}"
-            )
+        if W.ndim != 4 or W.shape[1:] != self.shape:
+            raise ArgumentError(f"waypoints: expected shape (pop, {self.shape[0]}, {self.shape[1]}, 3), got {W.shape}")
         if self.encoding == "free":
             return W.reshape(W.shape[0], self.dim).copy()
         V = np.empty((W.shape[0],) + self.var_shape)

@@ -11,8 +11,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from uavplan_env._arrays import float_array, short
 from uavplan_env.envs.observation import ObservationBuilder
-from uavplan_env.errors import EnvConfigError, NotResetError, ScenarioError
+from uavplan_env.errors import ArgumentError, ArgumentTypeError, EnvConfigError, NotResetError, ScenarioError
 
 if TYPE_CHECKING:
     from uavplan_env.cost import PathCost
@@ -89,27 +90,38 @@ def check_reset_options(options: Any, allowed: tuple[str, ...], tolerated: tuple
     if options is None:
         return {}
     if not isinstance(options, dict):
-        raise ValueError(f"reset options must be a dict or None, got {type(options).__name__}")
+        raise ArgumentError(f"reset options must be a dict or None, got {type(options).__name__}")
     unknown = [k for k in options if k not in allowed and k not in tolerated]
     if unknown:
-        raise ValueError(f"reset options: unknown key {unknown[0]!r}; allowed keys: {', '.join(map(repr, allowed))}")
+        raise ArgumentError(f"reset options: unknown key {unknown[0]!r}; allowed keys: {', '.join(map(repr, allowed))}")
     return {k: v for k, v in options.items() if k in allowed}
+
+
+def check_seed(seed: Any) -> int | None:
+    """A reset's ``seed``: None or an int >= 0 (what ``gymnasium.utils.seeding.np_random`` takes),
+    else one ``ArgumentTypeError`` / ``ArgumentError`` naming it (Gymnasium's own text says "Seed
+    must be a python integer" for a numpy array of them too)."""
+    if seed is None:
+        return None
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
+        raise ArgumentTypeError(f"seed: got {short(seed)} ({type(seed).__name__}); allowed: None or an integer >= 0")
+    if seed < 0:
+        raise ArgumentError(f"seed: got {seed}; allowed: None or an integer >= 0")
+    return int(seed)
 
 
 def check_action(action: Any, shape: tuple[int, ...], what: str = "action") -> np.ndarray:
     """Validate an action and clip it to [-1, 1].
 
-    Returns a float64 array of ``shape``. Raises ``ValueError`` when the shape differs (naming the
-    expected shape) or when any entry is NaN or infinite. Entries outside [-1, 1] are clipped.
+    Returns a float64 array of ``shape``. Raises ``ArgumentTypeError`` for anything but real numbers
+    (complex, bool, text, ragged), ``ArgumentError`` (a ``ValueError``) when the shape differs
+    (naming the expected shape) or when any entry is NaN or infinite. Entries outside [-1, 1] are clipped.
     """
-    try:
-        a = np.asarray(action, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{what} must be a float array of shape {shape}, got {action!r}") from exc
+    a = float_array(action, what, f"a float array of shape {shape} (complex, bool and text entries are refused)")
     if a.shape != shape:
-        raise ValueError(f"{what} must have shape {shape}, got shape {a.shape}")
+        raise ArgumentError(f"{what} must have shape {shape}, got shape {a.shape}")
     if not np.isfinite(a).all():
-        raise ValueError(f"{what} contains NaN or infinite values; every entry must be finite")
+        raise ArgumentError(f"{what} contains NaN or infinite values; every entry must be finite")
     return np.minimum(np.maximum(a, -1.0), 1.0)
 
 

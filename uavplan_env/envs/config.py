@@ -192,12 +192,20 @@ def check_flag(name: str, value: Any) -> bool:
     return bool(value)
 
 
+#: largest ``teammate_radius`` (world units): the largest world coordinate (``MAX_ABS`` = 1e9) times 10
+#: is farther than any two points of a loaded map, and its square stays finite (1e308 overflowed)
+MAX_TEAMMATE_RADIUS = 1e10
+
+
 def _radius(value: Any) -> float | None:
     if value is None:
         return None
-    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
-    if not ok or not np.isfinite(value) or value <= 0:
-        raise EnvConfigError(f"teammate_radius must be None or a finite number > 0 (world units), got {value!r}")
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+    if not ok or not 0 < value <= MAX_TEAMMATE_RADIUS:  # a two-sided range: NaN and inf fail it
+        raise EnvConfigError(
+            f"teammate_radius must be None or a number in (0, {MAX_TEAMMATE_RADIUS:g}] (world units; "
+            f"MAX_TEAMMATE_RADIUS), got {value!r}"
+        )
     return float(value)
 
 

@@ -206,6 +206,7 @@ class FleetParallelEnv(ParallelEnv):
     def reset(
         self, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
+        seed = C.check_seed(seed)
         if seed is not None:
             self._np_random, _ = seeding.np_random(seed)
         option = C.check_reset_options(options, RESET_OPTIONS, PROBE_OPTIONS).get("scenario")
@@ -225,13 +226,13 @@ class FleetParallelEnv(ParallelEnv):
 
     def _joint_action(self, actions: dict) -> np.ndarray:
         if not isinstance(actions, dict):
-            raise ValueError(
+            raise C.ArgumentError(
                 f"actions must be a dict agent -> array of shape {self._action_shape}, got {type(actions).__name__}"
             )
         missing = [a for a in self.agents if a not in actions]
         extra = [a for a in actions if a not in self.agents]
         if missing or extra:
-            raise ValueError(
+            raise C.ArgumentError(
                 f"actions must hold exactly one entry per live agent {self.agents}; missing {missing}, unexpected {extra}"
             )
         joint = np.zeros((self.n_uav, *self._action_shape))  # absent UAVs (fleet_size): ignored

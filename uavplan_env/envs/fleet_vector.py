@@ -17,17 +17,21 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
 
+from uavplan_env._arrays import short
 from uavplan_env.envs import _common as C
 from uavplan_env.envs.config import EnvConfig, EnvConfigError, make_config
 from uavplan_env.envs.fleet_copies import FleetCopies
 from uavplan_env.envs.fleet_core import FleetWorld, check_max_cycles, check_one_shot
 
-__all__ = ["AUTORESET_MODES", "FleetVectorEnv"]
+__all__ = ["AUTORESET_MODES", "MAX_NUM_ENVS", "FleetVectorEnv"]
 
 #: ``"SameStep"``: a copy whose episode ends is reset inside that ``step`` (its last observation in
 #: ``infos[agent]["final_obs"]``); ``"Disabled"``: ended copies wait for ``reset(options={"reset_mask": m})``
 AUTORESET_MODES = ("SameStep", "Disabled")
 RESET_OPTIONS = ("reset_mask",)
+#: most fleet copies of one FleetVectorEnv: every step scores them in one cost call, whose
+#: temporaries grow with num_envs x M x n_samples (10**7 copies ran out of memory)
+MAX_NUM_ENVS = 65_536
 #: ``(obs (N, M, D), reward (N, M), terminated (N,), truncated (N,), info {key: array})``
 StepArrays = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]
 
@@ -96,8 +100,14 @@ class FleetVectorEnv:
         autoreset_mode: str = "SameStep",
         **kwargs: Any,
     ):
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise EnvConfigError(f"num_envs must be an int >= 1, got {num_envs!r}")
+        if (
+            isinstance(num_envs, (bool, np.bool_))
+            or not isinstance(num_envs, (int, np.integer))
+            or not 1 <= num_envs <= MAX_NUM_ENVS
+        ):
+            raise EnvConfigError(
+                f"num_envs must be an int in [1, {MAX_NUM_ENVS}] (MAX_NUM_ENVS), got {short(num_envs)}"
+            )
         self.num_envs = n = int(num_envs)
         self.config = cfg = make_config(config, kwargs, type(self).__name__)
         if cfg.render_mode is not None:
@@ -213,6 +223,7 @@ class FleetVectorEnv:
         self, seed: int | None = None, options: dict | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, dict]]:
         """Reset every copy (or only ``options["reset_mask"]``'s); returns ``(obs, infos)`` of all copies."""
+        seed = C.check_seed(seed)
         if seed is not None:
             self._np_random, _ = seeding.np_random(seed)
             if self._world.sizer.enabled or self.config.randomize:
@@ -223,7 +234,7 @@ class FleetVectorEnv:
         else:
             m = np.asarray(mask)
             if m.shape != (self.num_envs,) or m.dtype != np.bool_:
-                raise ValueError(
+                raise C.ArgumentError(
                     f"options['reset_mask'] must be a bool array of shape ({self.num_envs},), got {m.dtype} {m.shape}"
                 )
             rows = np.flatnonzero(m)
@@ -240,7 +251,7 @@ class FleetVectorEnv:
             missing = [a for a in self.possible_agents if a not in actions]
             extra = [a for a in actions if a not in self.possible_agents]
             if missing or extra:
-                raise ValueError(
+                raise C.ArgumentError(
                     f"actions must hold one entry per agent {self.possible_agents}; "
                     f"missing {missing}, unexpected {extra}"
                 )

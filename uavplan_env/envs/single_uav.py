@@ -187,7 +187,7 @@ class UAVPathEnv(SingleUAVBase):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        super().reset(seed=seed)
+        super().reset(seed=C.check_seed(seed))
         sc = self._scenario_for_reset(options)
         if sc is not None:
             self._set_scenario(sc)

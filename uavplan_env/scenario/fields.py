@@ -20,6 +20,8 @@ __all__ = [
     "LIMITS",
     "MAX_ABS",
     "MAX_PENALTY",
+    "MAX_SPEED",
+    "MIN_SPEED",
     "N_WAYPOINTS",
     "SCHEMA",
     "TERRAIN_KEYS",
@@ -120,10 +122,16 @@ SCHEMA: dict[str, dict[str, str]] = {
 #: it overrides (a UAV that does not give one flies with the fleet-wide value, which has the same
 #: TOML key in [fleet] or [path]: ``fleet.speed``, ``path.theta_max_deg``, ``path.climb_max_deg``).
 UAV_SETTINGS: dict[str, str] = {k: k for k in SCHEMA["uav"] if k not in ("start", "goal")}
+#: The range of a UAV's speed, (MIN_SPEED, MAX_SPEED] world units per time unit (speed 5e-324 beside
+#: 1e9 made the clock's speed ratio 0: a division by zero in one backend, "feasible" in the other).
+MIN_SPEED = 1e-6
+MAX_SPEED = 1e6
 #: The valid range of each fleet-wide setting a UAV may override, (low, high), low excluded: written
 #: once for the [fleet]/[path] value and every [[uav]] value.
 SETTING_RANGES: dict[str, tuple[float, float]] = {
-    "speed": (0.0, MAX_ABS),  # world units per time unit (m/s in a metric scenario)
+    # world units per time unit (m/s in a metric scenario); within a fleet the slowest flies at
+    # >= 1e-12 of the fastest's speed, so both cost backends' clocks (L / (v / v_max)) stay finite and agree
+    "speed": (MIN_SPEED, MAX_SPEED),
     "theta_max_deg": (0.0, 180.0),  # degrees
     "climb_max_deg": (0.0, 90.0),  # degrees; 90: no climb limit
 }

@@ -18,6 +18,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from tokenize import TokenError
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -104,12 +105,16 @@ def _read_grid(path: str) -> np.ndarray:
     its shape and dtype read from the header (and capped) before the data; never unpickled."""
     check_regular_file("height_grid", path, LIMITS["grid_bytes"])
     allowed = "a readable .npy file of a 2-D numeric array"
+    # what went wrong, by stage: numpy's own messages quote the file's bytes, which we do not echo
+    stage = "is not a .npy file (no NumPy magic string at its start)"
     try:
         with open(path, "rb") as fh:
             version = np.lib.format.read_magic(fh)
             fmt = np.lib.format
             read_header = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+            stage = f"has a damaged .npy header (format version {version[0]}.{version[1]})"
             shape, _, dtype = read_header(fh)  # the header only
+            stage = f"holds shape {shape} dtype {dtype}, but its data is damaged or cut short"
             if len(shape) != 2 or dtype.kind not in "iuf" or int(np.prod(shape)) > LIMITS["grid_cells"]:
                 raise field_error(
                     "height_grid",
@@ -120,8 +125,12 @@ def _read_grid(path: str) -> np.ndarray:
             return np.load(fh, allow_pickle=False)
     except ScenarioError:
         raise
-    except (OSError, ValueError, EOFError) as exc:
-        raise field_error("height_grid", f"cannot read {path!r}: {exc}", allowed) from None
+    except OSError as exc:
+        raise field_error(
+            "height_grid", f"cannot read {path!r}: {exc.strerror or type(exc).__name__}", allowed
+        ) from None
+    except (ValueError, EOFError, SyntaxError, TypeError, TokenError):  # numpy parses the header with ast
+        raise field_error("height_grid", f"{path!r} {stage}", allowed) from None
 
 
 def baseline_height(x: ArrayLike, y: ArrayLike, constants: Sequence[float] | np.ndarray) -> np.ndarray:

@@ -51,7 +51,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from uavplan_env._arrays import float_array, short
 from uavplan_env._backend import select_backend
+from uavplan_env.errors import ArgumentError, ArgumentTypeError
 from uavplan_env.scenario import Scenario, load_scenario
 from uavplan_env.scenario.buildings import inside_rings
 from uavplan_env.scenario.terrain import ground_height
@@ -76,6 +78,10 @@ WORLD_CATEGORIES = (TERRAIN, RADAR, NOFLY, BUILDING, OUT_OF_MAP, CLIMB)
 #: Segment-building pairs per block of the candidate search and of the exact test of
 #: :func:`building_hits` (bounds its temporaries to a few tens of MiB whatever the query).
 _PAIR_BLOCK = 1 << 22
+#: Most terrain samples one ``segments_free`` / ``segment_ok`` call may test (the sum over its
+#: segments of ``ceil(length / resolution) + 1``): a segment 1e15 long, or ``resolution=1e-9``,
+#: would otherwise run for minutes (numba) or ask for terabytes (numpy); the cap is about a second of work.
+MAX_SEGMENT_SAMPLES = 1 << 20
 
 
 # ---------------------------------------------------------------------- the rules (numpy, batched)
@@ -342,7 +348,7 @@ class World:
 
     def __init__(self, scenario: Scenario | str, margin: float = 0.0, backend: str = "auto", uav: int = 0):
         if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not np.isfinite(margin) or margin < 0:
-            raise ValueError(f"margin: got {margin!r}; allowed: a finite number >= 0 (world units)")
+            raise ArgumentError(f"margin: got {short(margin)}; allowed: a finite number >= 0 (world units)")
         self.backend = select_backend("World", backend)
         self.scenario = load_scenario(scenario)
         self.uav = self._uav(uav)
@@ -364,7 +370,7 @@ class World:
     def _uav(self, uav: Any) -> int:
         n = self.scenario.n_uav
         if isinstance(uav, bool) or not isinstance(uav, (int, np.integer)) or not 0 <= uav < n:
-            raise ValueError(f"uav: got {uav!r}; allowed: a UAV index, an integer in [0, {n})")
+            raise ArgumentError(f"uav: got {short(uav)}; allowed: a UAV index, an integer in [0, {n})")
         return int(uav)
 
     def for_uav(self, uav: int) -> World:
@@ -382,18 +388,48 @@ class World:
 
     @staticmethod
     def _points(P: ArrayLike, name: str) -> np.ndarray:
-        A = np.asarray(P, dtype=np.float64)
+        A = float_array(P, name, "points (N, 3) or (3,) of finite real coordinates")
         if A.ndim == 1:
             A = A[None]
         if A.ndim != 2 or A.shape[1] != 3:
-            raise ValueError(f"{name}: expected shape (N, 3) or (3,), got {np.shape(P)}")
+            raise ArgumentError(f"{name}: expected shape (N, 3) or (3,), got {A.shape}")
         if not np.all(np.isfinite(A)):
-            raise ValueError(f"{name}: contains NaN or inf; allowed: finite coordinates")
+            raise ArgumentError(f"{name}: contains NaN or inf; allowed: finite coordinates")
         return A
+
+    @staticmethod
+    def _resolution(resolution: Any) -> float | None:
+        allowed = "a finite number > 0 (world units) or None"
+        if resolution is None:
+            return None
+        if isinstance(resolution, (bool, np.bool_)) or not isinstance(
+            resolution, (int, float, np.integer, np.floating)
+        ):
+            raise ArgumentTypeError(f"resolution: got {short(resolution)}; allowed: {allowed}")
+        if not (np.isfinite(resolution) and resolution > 0):
+            raise ArgumentError(f"resolution: got {resolution!r}; allowed: {allowed}")
+        return float(resolution)
+
+    @staticmethod
+    def _pieces(d: np.ndarray, resolution: float | None) -> np.ndarray:
+        """(N,) int64 pieces ``ceil(length / resolution)`` (>= 1) of the segments d (N, 3) the terrain
+        is tested on; ``ArgumentError`` when their samples would exceed MAX_SEGMENT_SAMPLES."""
+        if resolution is None:
+            return np.ones(d.shape[0], dtype=np.int64)
+        k = np.maximum(np.ceil(np.linalg.norm(d, axis=1) / resolution), 1.0)  # float: 1e24 does not wrap
+        total = float(k.sum()) + k.shape[0]
+        if total > MAX_SEGMENT_SAMPLES:
+            raise ArgumentError(
+                f"resolution: {resolution!r} world units on segments {float(np.linalg.norm(d, axis=1).sum()):.6g} "
+                f"units long in all would test {total:.3g} terrain samples; allowed: at most {MAX_SEGMENT_SAMPLES} "
+                "per call (MAX_SEGMENT_SAMPLES): a coarser resolution, shorter segments or fewer per call"
+            )
+        return k.astype(np.int64)
 
     def ground(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
         """Ground height at (x, y) (broadcast arrays), world units."""
-        return ground(self.compiled, np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
+        allowed = "real numbers (arrays broadcasting together)"
+        return ground(self.compiled, float_array(x, "x", allowed), float_array(y, "y", allowed))
 
     def _kernel_flags(self, A: np.ndarray, B: np.ndarray, resolution: float | None, limits: bool) -> np.ndarray:
         from uavplan_env import _kernels
@@ -415,9 +451,12 @@ class World:
     def segment_ok(self, a: ArrayLike, b: ArrayLike, resolution: float | None = 1.0) -> bool:
         """``segments_free`` of one segment a -> b (each (3,)) as a plain bool, with the least
         overhead (what a sampling planner's motion validator calls thousands of times)."""
-        A = np.asarray(a, dtype=np.float64).reshape(1, 3)
-        B = np.asarray(b, dtype=np.float64).reshape(1, 3)
+        A, B = self._points(a, "a"), self._points(b, "b")
+        if A.shape != (1, 3) or B.shape != (1, 3):
+            raise ArgumentError(f"a, b: expected one point (3,) each, got {A.shape} and {B.shape}")
+        resolution = self._resolution(resolution)
         if self.backend == "numba":
+            self._pieces(B - A, resolution)
             return not self._kernel_flags(A, B, resolution, True).any()
         return bool(self.segments_free(A, B, resolution).free[0])
 
@@ -447,9 +486,9 @@ class World:
         A = self._points(A, "A")
         B = self._points(B, "B")
         if A.shape != B.shape:
-            raise ValueError(f"A, B: expected equal shapes (N, 3), got {A.shape} and {B.shape}")
-        if resolution is not None and not (np.isfinite(resolution) and resolution > 0):
-            raise ValueError(f"resolution: got {resolution!r}; allowed: a finite number > 0 (world units) or None")
+            raise ArgumentError(f"A, B: expected equal shapes (N, 3), got {A.shape} and {B.shape}")
+        resolution = self._resolution(resolution)
+        k = self._pieces(B - A, resolution)
         if self.backend == "numba":
             flags = self._kernel_flags(A, B, resolution, limits)
             return Verdict(np.asarray(~flags.any(axis=1)), _reasons(flags), flags)
@@ -464,13 +503,13 @@ class World:
         flags[:, OUT_OF_MAP] = (box_excess(cs, A) > 0) | (box_excess(cs, B) > 0)
         terr = (terrain_gap(cs, A) > 0) | (terrain_gap(cs, B) > 0)
         if resolution is not None and N:
-            k = np.ceil(np.linalg.norm(d, axis=1) / resolution).astype(np.int64)  # pieces per segment
-            kmax = int(k.max(initial=1))
-            if kmax > 1:
-                t = np.arange(1, kmax) / k[:, None]  # (N, kmax - 1) interior
-                inner = np.arange(1, kmax)[None, :] < k[:, None]
-                pts = A[:, None, :] + np.minimum(t, 1.0)[..., None] * d[:, None, :]
-                terr |= ((terrain_gap(cs, pts) > 0) & inner).any(axis=1)
+            # the interior samples j / k (j = 1..k-1) of every segment, flat (no (N, max k) padding)
+            seg = np.repeat(np.arange(N), k - 1)
+            j = np.arange(seg.shape[0]) - np.repeat(np.cumsum(k - 1) - (k - 1), k - 1) + 1
+            for lo in range(0, seg.shape[0], 1 << 16):  # bounded temporaries
+                s, t = seg[lo : lo + (1 << 16)], j[lo : lo + (1 << 16)] / k[seg[lo : lo + (1 << 16)]]
+                hit = terrain_gap(cs, A[s] + t[:, None] * d[s]) > 0
+                terr[s[hit]] = True
         flags[:, TERRAIN] = terr
         if limits:
             flags[:, CLIMB] = climb_excess(cs, d, self.uav)[0]
@@ -478,8 +517,14 @@ class World:
 
     def clearance(self, P: ArrayLike) -> np.ndarray:
         """(N,) signed clearance of points P (N, 3), world units (module docstring)."""
-        cs = self.compiled
         P = self._points(P, "P")
+        # far outside the map (|x| > ~1e154) the terrain formula is undefined (cos of inf): such a
+        # point's clearance is the box's (finite, negative) distance (np.fmin skips the NaN)
+        with np.errstate(over="ignore", invalid="ignore"):
+            return self._clearance(P)
+
+    def _clearance(self, P: np.ndarray) -> np.ndarray:
+        cs = self.compiled
         out = -terrain_gap(cs, P)
         if cs.radars.shape[0]:
             c = np.zeros((cs.radars.shape[0], 3))
@@ -500,7 +545,7 @@ class World:
             out = np.minimum(out, self._building_clearance(P))
         box = self.scenario.box
         face = np.minimum(P - box[:, 0], box[:, 1] - P).min(axis=1)
-        return np.minimum(out, face)
+        return np.fmin(out, face)
 
     def _building_clearance(self, P: np.ndarray) -> np.ndarray:
         """(N,) signed distance of points P (N, 3) to the nearest building prism: outside, the
