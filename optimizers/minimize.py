@@ -78,12 +78,7 @@ def minimize(
     if isinstance(x0, str):  # CMA-ES's x0="random": a parameter, not a point
         params["x0"] = x0
     elif x0 is not None:
-        from optimizers.errors import ArgumentError
-
-        try:
-            point = np.asarray(x0, dtype=float)
-        except (TypeError, ValueError):
-            raise ArgumentError(f"x0 must be a point of dim numbers, got {x0!r}") from None
+        point = real_array(x0, "x0", "a (dim,) point of real numbers")
         if point.ndim != 1:
             raise ArgumentError(f"x0 must be a (dim,) point, got shape {point.shape}")
         if init is not None:
