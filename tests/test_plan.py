@@ -158,7 +158,8 @@ def test_piped_output_is_short_for_a_300_iteration_run(tmp_path):
     assert len(lines) < 30, proc.stdout
     assert "\r" not in proc.stdout
     progress = [ln for ln in lines if ln.startswith("pso on paper-single:")]
-    assert [ln.split(":")[1].split()[0] for ln in progress] == ["75/300", "150/300", "225/300", "300/300"]
+    # the bar counts evaluations (10 per iteration): 3,000 in all, a line at each quarter
+    assert [ln.split(":")[1].split()[0] for ln in progress] == ["750/3000", "1500/3000", "2250/3000", "3000/3000"]
     assert json.loads((tmp_path / "result.json").read_text())["iterations"] == 300
 
 
