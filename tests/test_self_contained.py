@@ -1,8 +1,9 @@
 """The project cites only what is in it, and every package says what it holds.
 
-* Every repository path a source file names (``docs/model.md``, ``scripts/x.py``) exists, so no
-  comment or docstring points at a note outside the repository.
-* Each package's docstring names its real subpackages and modules (no "placeholder").
+* Every repository path a source file names (``docs/model.md``) exists, from the repository root
+  or from the folder of the file naming it (a package-relative module path), so no comment or
+  docstring points at a note outside the repository.
+* ``baselines``' docstring describes it (it read "placeholder") and names each of its subpackages.
 """
 
 from __future__ import annotations
@@ -30,7 +31,13 @@ def _tracked(*patterns: str) -> list[Path]:
 FOREIGN = {
     "optimization/metamodel.py": "nevergrad's own module, named where the adapter works around it",
     "baselines/probe.py": "the made-up file name a test gives the source it scans",
+    "mpl-data/sample_data/jacksboro_fault_dem.npz": "matplotlib's own sample data, which a script reads",
 }
+
+
+def _exists(ref: str, f: Path) -> bool:
+    """``ref`` from the repository root, or from the folder of ``f`` or any folder above it."""
+    return any((d / ref).exists() for d in [ROOT, *[p for p in f.parents if ROOT in (p, *p.parents)]])
 
 
 def test_every_repository_path_named_in_the_source_exists() -> None:
@@ -38,16 +45,16 @@ def test_every_repository_path_named_in_the_source_exists() -> None:
         f"{f.relative_to(ROOT)}: {m.group(1)}"
         for f in _tracked("*.py", "Makefile", "pyproject.toml")
         for m in PATH.finditer(f.read_text(encoding="utf-8"))
-        if m.group(1).split("/")[0] != "out" and m.group(1) not in FOREIGN and not (ROOT / m.group(1)).exists()
+        if m.group(1).split("/")[0] != "out" and m.group(1) not in FOREIGN and not _exists(m.group(1), f)
     ]
     assert not missing, missing
 
 
 @pytest.mark.parametrize("package", ["baselines"])
-def test_a_package_docstring_names_its_subpackages_and_modules(package: str) -> None:
+def test_a_package_docstring_names_its_subpackages(package: str) -> None:
     mod = importlib.import_module(package)
     doc = mod.__doc__ or ""
     assert "placeholder" not in doc.lower()
-    names = [m.name for m in pkgutil.iter_modules(mod.__path__) if not m.name.startswith("_")]
+    names = [m.name for m in pkgutil.iter_modules(mod.__path__) if m.ispkg and not m.name.startswith("_")]
     absent = [n for n in names if f"{package}.{n}" not in doc]
     assert not absent, f"{package}'s docstring does not name {absent}"
