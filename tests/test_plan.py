@@ -73,7 +73,7 @@ def test_straight_writes_result_and_pictures(tmp_path, capsys):
 
 def test_three_uav_scenario_from_toml(tmp_path, capsys):
     toml = ue.save_scenario(ue.load_scenario("paper-three"), tmp_path / "three.toml")
-    assert plan.run(_args(tmp_path / "o", "--algorithm", "straight", "--scenario", str(toml))) == 0
+    assert plan.run(_args(tmp_path / "o", "--algorithm", "straight", "--scenario", str(toml), "--no-pictures")) == 0
     res = json.loads((tmp_path / "o" / "result.json").read_text())
     assert len(res["per_uav"]) == 3
     assert sum(u["total"] for u in res["per_uav"]) == pytest.approx(res["total_cost"])
@@ -96,7 +96,9 @@ def test_bad_arguments(tmp_path):
 
 def test_max_evals_budget_is_exact_and_recorded(tmp_path):
     pytest.importorskip("optimizers.pso")
-    args = _args(tmp_path, "--algorithm", "pso", "--pop-size", "10", "--iterations", "50", "--max-evals", "73")
+    args = _args(
+        tmp_path, "--algorithm", "pso", "--pop-size", "10", "--iterations", "50", "--max-evals", "73", "--no-pictures"
+    )
     assert plan.run(args) == 0
     res = json.loads((tmp_path / "result.json").read_text())
     assert res["evaluations"] == 73
@@ -105,7 +107,9 @@ def test_max_evals_budget_is_exact_and_recorded(tmp_path):
 
 def test_sdscho_tiny_budget(tmp_path):
     pytest.importorskip("optimizers.sdscho")
-    args = _args(tmp_path, "--algorithm", "sdscho", "--pop-size", "8", "--iterations", "5", "--seed", "1")
+    args = _args(
+        tmp_path, "--algorithm", "sdscho", "--pop-size", "8", "--iterations", "5", "--seed", "1", "--no-pictures"
+    )
     assert plan.run(args) == 0
     res = json.loads((tmp_path / "result.json").read_text())
     assert res["algorithm"] == "sdscho" and res["iterations"] == 5
@@ -119,7 +123,7 @@ def test_sdscho_tiny_budget(tmp_path):
 def test_strict_mode_writes_valid_json(tmp_path):
     sc = ue.load_scenario("paper-single").replace(penalty_mode="strict")
     toml = ue.save_scenario(sc, tmp_path / "strict.toml")
-    assert plan.run(_args(tmp_path / "o", "--algorithm", "straight", "--scenario", str(toml))) == 0
+    assert plan.run(_args(tmp_path / "o", "--algorithm", "straight", "--scenario", str(toml), "--no-pictures")) == 0
     text = (tmp_path / "o" / "result.json").read_text()
     assert "Infinity" not in text
     res = json.loads(text)
@@ -147,6 +151,7 @@ def test_piped_output_is_short_for_a_300_iteration_run(tmp_path):
             "0",
             "--out",
             str(tmp_path),
+            "--no-pictures",  # the lines are what is tested; the pictures are other tests'
         ],
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
