@@ -407,3 +407,21 @@ def test_the_learning_curve_axis_has_readable_tick_labels(y):
     labels = [t.get_text() for t in ax.get_yticklabels() if t.get_text() and lo <= t.get_position()[1] <= hi]
     plt.close(fig)
     assert len(labels) >= 4 and not any("^" in t or "10" == t[-2:] and "$" in t for t in labels), labels
+
+
+@pytest.mark.parametrize("algo", ["mappo", "ippo", "rllib-ppo"])
+def test_evaluate_says_what_a_multi_agent_run_folder_holds(tmp_path, algo, capsys):
+    """``uavplan train`` saves these too, but ``evaluate`` flies the SB3 models: one line says so and
+    where the run's own evaluation is (it answered "algo must be one of ppo, sac, td3")."""
+    from baselines.cli import main
+
+    (tmp_path / "run.json").write_text(json.dumps({"algo": algo, "env_id": "uavplan/MultiUAVPath-v0"}))
+    with pytest.raises(SystemExit) as exc:
+        main(["evaluate", "--model", str(tmp_path)])
+    err = capsys.readouterr().err.strip()
+    assert exc.value.code == 2 and len(err.splitlines()) == 1
+    assert f"a {algo} run" in err and "flies the stable-baselines3 models (ppo, sac, td3) only" in err
+    assert ("policy_cost" if algo != "rllib-ppo" else "progress.csv") in err
+    with pytest.raises(SystemExit):
+        main(["evaluate", "--help"])
+    assert "mappo, ippo and rllib-ppo runs are not flown here" in " ".join(capsys.readouterr().out.split())
