@@ -1,4 +1,4 @@
-"""The ``uavplan`` command line: ``plan``, ``bench ...``, ``train``, ``evaluate``.
+"""The ``uavplan`` command line: ``plan``, ``bench ...``, ``train``, ``evaluate``, ``export``, ``fly``.
 
 Each sub-command lives in its own module, which exposes ``add_parser(subparsers)`` (registering
 its arguments and ``set_defaults(func=run)``). Those modules import heavy dependencies (torch,
@@ -30,6 +30,8 @@ COMMANDS = {
     "bench": "baselines.bench.cli",
     "train": "baselines.rl.cli_train",
     "evaluate": "baselines.rl.cli_evaluate",
+    "export": "baselines.export",
+    "fly": "baselines.fly",
 }
 
 USAGE_ERROR = 2  # argparse's exit status for bad arguments; every user mistake uses it

@@ -60,7 +60,8 @@ _BELOW = {
     "world": {"scenario"},
     "cost": {"scenario", "world"},
     "render": {"scenario", "world", "cost"},
-    "envs": {"scenario", "world", "cost", "render"},
+    "flight": {"scenario", "world", "cost"},
+    "envs": {"scenario", "world", "cost", "render", "flight"},
 }
 
 
