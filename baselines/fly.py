@@ -15,7 +15,7 @@ the planned against the flown path (top view and altitude profile).
 Scale of a unitless scenario: ``--scale`` metres per world unit (default 1: the 100-unit paper
 map becomes a 100 m square); ``--speed`` m/s of a UAV at the fleet speed (default 5 for a unitless
 scenario, the scenario's own speeds for one in metres; each UAV keeps its own speed's ratio). ``--sim-rate`` Hz (default 100,
-RotorPy's) and ``--max-seconds`` (default 600 simulated seconds per UAV) bound the simulation.
+RotorPy's) and ``--max-seconds`` (default 3600 simulated seconds per UAV) bound the simulation.
 ``--wind``: none, ``constant:wx,wy,wz`` or ``dryden:wx,wy,wz,sx,sy,sz`` (m/s; Dryden gusts seeded
 by ``--seed``).
 

@@ -20,6 +20,8 @@ COMMANDS = [
     ["bench", "versus"],
     ["bench", "bbob"],
     ["bench", "report"],
+    ["export"],
+    ["fly"],
 ]
 
 

@@ -46,7 +46,7 @@ _LAZY: dict[str, str] = {
     "EnvConfigError": "uavplan_env.errors",
 }
 # Subpackages and modules reachable as attributes (``ue.render``, ``ue.multi_uav_v0``), loaded on first use.
-_SUBMODULES = ("scenario", "world", "cost", "render", "envs", "multi_uav_v0", "registration")
+_SUBMODULES = ("scenario", "world", "cost", "render", "envs", "flight", "multi_uav_v0", "registration")
 
 __all__ = sorted(_LAZY)
 

@@ -10,7 +10,8 @@ waypoint; ``corridor``: lateral offset and altitude at fixed stations of each st
 Extra columns: ``n_uav``, ``feasible`` (0/1), ``reason`` (violated categories, "" if feasible),
 ``per_uav`` (the per-UAV costs, ``;``-separated), ``fleet_average`` (total / n_uav, the paper's
 "Average Cost" of Table 4) and the unweighted cost terms ``path``, ``height``, ``curve``,
-``threat``, ``collision``.
+``threat``, ``collision``. With ``--fly`` each run's best path is also flown by RotorPy's
+quadrotor and the row gains the columns of :mod:`baselines.bench.flight`.
 
 Classical planners (:mod:`baselines.planners`: rrtstar, informed-rrtstar, bitstar, prmstar,
 astar) run beside the optimizers when named in ``--algorithms``, with ``--time-limit`` (wall
@@ -78,6 +79,9 @@ def add_arguments(p: Any, default: list[str]) -> None:
         default=None,
         help="planners: obstacle inflation, world units (default 0.5; metric scenarios: half the resolution)",
     )
+    from baselines.bench.flight import add_fly_arguments
+
+    add_fly_arguments(p)
 
 
 def split_algorithms(text: str | None) -> tuple[list[str], list[str]]:
@@ -169,6 +173,9 @@ def plan(args: Any, name: str, module: str, default: list[str]) -> Plan:
     popts = planner_options(args, planner_names, [paths.get(s, s) for s in scenarios]) if planner_names else {}
     for a in planner_names:
         per_algorithm[a] = {"planner": popts}
+    from baselines.bench.flight import FLY_COLUMNS, fly_options
+
+    fly = fly_options(args)
     specs = []
     for sc in scenarios:
         if "astar" in planner_names:
@@ -178,6 +185,7 @@ def plan(args: Any, name: str, module: str, default: list[str]) -> Plan:
             "iterations": args.iterations,
             "scenario": paths.get(sc, sc),
             "encoding": args.encoding,
+            **({"fly": fly} if fly else {}),
         }
         specs += make_specs(module, name, args.seed, [sc], algs, args.runs, options, per_algorithm)
     fingerprint = {
@@ -187,8 +195,9 @@ def plan(args: Any, name: str, module: str, default: list[str]) -> Plan:
         "encoding": args.encoding,
         **({"params": params} if params else {}),
         **({"planner": popts} if planner_names else {}),
+        **({"fly": fly} if fly else {}),  # only with --fly: other sweeps keep their fingerprints
     }
-    return Plan(specs, fingerprint, EXTRA_COLUMNS)
+    return Plan(specs, fingerprint, EXTRA_COLUMNS + (FLY_COLUMNS if fly else []))
 
 
 def outcome_extras(problem: Any, x: np.ndarray) -> dict[str, Any]:
@@ -218,6 +227,10 @@ def execute(spec: RunSpec) -> Any:
     if out.x is None:
         raise BenchError(f"{spec.algorithm}: the run ended without a best vector")
     out.extra = outcome_extras(problem, out.x)
+    if "fly" in spec.options:
+        from baselines.bench.flight import fly_extras
+
+        out.extra.update(fly_extras(problem.scenario, spec.options["fly"], waypoints=problem.decode(out.x)[0]))
     return out
 
 
@@ -242,6 +255,10 @@ def execute_planner(spec: RunSpec, problem: Any) -> Any:
         "fit_total": float(fit.total[0]),
         "fit_feasible": bool(fit.feasible[0]),
     }
+    if "fly" in spec.options:  # the polyline, as it was scored
+        from baselines.bench.flight import fly_extras
+
+        extra.update(fly_extras(problem.scenario, spec.options["fly"], polylines=res.polylines))
     return RunOutcome(
         best=float(c.total[0]),
         evaluations=0,

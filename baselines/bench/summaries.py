@@ -368,6 +368,9 @@ def planning_report(
             block = table3_block(rows, task) if task == "paper-single" else table4_block(rows, task)
             if block:
                 text.append(f"\n### {task}: next to the paper's Table {3 if task == 'paper-single' else 4}\n\n" + block)
+    from baselines.bench.flight import fly_section
+
+    text.append(fly_section(rows, tasks, algs))  # empty for a sweep without --fly
     return "".join(text)
 
 

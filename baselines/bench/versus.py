@@ -150,6 +150,9 @@ def add_arguments(p: Any) -> None:
     )
     # iterations=None: each metaheuristic's max_iter is matched to the budget (optimizers.budget.matched_max_iter)
     p.set_defaults(runs=3, iterations=None)
+    from baselines.bench.flight import add_fly_arguments
+
+    add_fly_arguments(p)
 
 
 def parse_agents(text: str | None) -> list[str]:
@@ -247,9 +250,13 @@ def plan(args: Any) -> Plan:
 
     planner_names = [a for a in agents if _kind(a)[0] == "planner"]
     popts = planner_options(args, planner_names, [paths.get(s, s) for s in scenarios]) if planner_names else {}
+    from baselines.bench.flight import FLY_COLUMNS, fly_options
+
+    fly = fly_options(args)
     specs, skipped = [], []
     for sc in scenarios:
         options = {
+            **({"fly": fly} if fly else {}),
             "budget": args.budget,
             "pop_size": args.pop_size,
             "iterations": args.iterations,
@@ -274,8 +281,9 @@ def plan(args: Any) -> Plan:
         "hyperparams": overrides,
         "skipped": skipped,
         **({"planner": popts} if popts else {}),
+        **({"fly": fly} if fly else {}),  # only with --fly: other sweeps keep their fingerprints
     }
-    return Plan(specs, fingerprint, EXTRA_COLUMNS)
+    return Plan(specs, fingerprint, EXTRA_COLUMNS + (FLY_COLUMNS if fly else []))
 
 
 def _applicable(label: str, scenario: str) -> bool:
@@ -420,6 +428,11 @@ def execute(spec: RunSpec) -> RunOutcome:
             extra.update(
                 {"heldout_cost": float(np.mean(costs)), "heldout_feasible": float(np.mean(feas)), "heldout_mode": mode}
             )
+    if "fly" in o:  # the path the arena flew, by RotorPy's quadrotor
+        from baselines.bench.flight import fly_extras
+
+        W = np.asarray(fl.waypoints, dtype=float).reshape(int(n_uav), -1, 3)
+        extra.update(fly_extras(sc, o["fly"], waypoints=W))
     iterations = int(res.extra.get("iterations", res.extra.get("updates", 0)))
     x = np.asarray(fl.waypoints, dtype=float).reshape(-1)  # PlanningProblem layout of the flown path
     return RunOutcome(
@@ -636,4 +649,8 @@ def report(out: Path, rows: list[dict[str, str]], meta: dict[str, Any]) -> str:
             _plot_learning(out / lpng, f"{task}: cost of evaluated paths over the budget", learn, budget)
             text += f"\n![fixed-budget view]({png})\n\n![learning curves]({lpng})\n"
         text += "\n"
+    from baselines.bench.flight import fly_section
+
+    tasks = list(dict.fromkeys(r["task"] for r in rows))
+    text += fly_section(rows, tasks, ordered(list({r["algorithm"] for r in rows}), list(fp.get("agents", []))))
     return text

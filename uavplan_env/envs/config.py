@@ -37,6 +37,13 @@ field                default            meaning
                                         a pair (lo, hi), 1 <= lo <= hi <= M: each reset draws how
                                         many and which of the M UAVs fly
                                         (:mod:`uavplan_env.envs.fleet_size`)
+``fly_check``        ``False``          at episode end, fly the path with RotorPy's quadrotor
+                                        (:func:`uavplan_env.flight.flight_info`, extra ``fly``) and
+                                        put the flown verdict into ``info`` (``flight_feasible``,
+                                        ``flight_time``, ``flight_tracking_error_max``; ``rich``:
+                                        ``flight_reason``); never into the reward. The Gymnasium
+                                        single-UAV envs and the PettingZoo fleet env (whole fleet);
+                                        the batched vector envs refuse it (a flight takes seconds)
 ===================  =================  ==========================================================
 
 The four fleet options (:data:`FLEET_OPTIONS`) are refused by the single-UAV envs unless at
@@ -100,6 +107,7 @@ class EnvConfig:
     agent_id: bool = False
     team_reward: bool = False
     fleet_size: Any = None  # normalised to None or (lo, hi)
+    fly_check: bool = False
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__  # frozen: normalise the values once, here
@@ -122,6 +130,23 @@ class EnvConfig:
         set_(self, "agent_id", check_flag("agent_id", self.agent_id))
         set_(self, "team_reward", check_flag("team_reward", self.team_reward))
         set_(self, "fleet_size", check_fleet_size(self.fleet_size))
+        set_(self, "fly_check", check_flag("fly_check", self.fly_check))
+        if self.fly_check:
+            from uavplan_env.errors import MissingExtraError
+            from uavplan_env.flight import require_rotorpy
+
+            try:
+                require_rotorpy()
+            except MissingExtraError as exc:
+                raise EnvConfigError(f"fly_check=True: {exc}") from None
+
+    def check_not_batched(self, what: str) -> None:
+        """Raise :class:`EnvConfigError` for ``fly_check=True`` in a batched env ``what``."""
+        if self.fly_check:
+            raise EnvConfigError(
+                f"{what}: fly_check=True flies each finished episode for seconds; allowed in the Gymnasium "
+                "single-UAV envs and the PettingZoo fleet env, False here"
+            )
 
     def check_single(self, what: str) -> None:
         """Raise :class:`EnvConfigError` if a fleet-only option is set away from its default (env ``what``)."""

@@ -253,6 +253,13 @@ class FleetParallelEnv(ParallelEnv):
         self._flown = flown[0]
         arrays = self._world.infos(res, step, flown, np.array([done]))
         infos = {agent: agent_info(arrays, 0, self._index[agent]) for agent in live}
+        if done and self.config.fly_check:  # the fleet flies; every agent gets the fleet's verdict
+            from uavplan_env.flight import flight_info
+
+            idx = np.flatnonzero(self.mask)  # with fleet_size: the UAVs that flew, alone
+            flight = flight_info(self.scenario.subfleet(idx), flown[0][idx], rich=self.config.rich_info)
+            for agent in live:
+                infos[agent].update(flight)
         rewards = {agent: float(reward[0, self._index[agent]]) for agent in live}
         terminations = {a: done for a in live}
         truncations = {a: truncated for a in live}

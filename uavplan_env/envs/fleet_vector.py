@@ -110,6 +110,7 @@ class FleetVectorEnv:
             )
         self.num_envs = n = int(num_envs)
         self.config = cfg = make_config(config, kwargs, type(self).__name__)
+        cfg.check_not_batched(type(self).__name__)
         if cfg.render_mode is not None:
             raise EnvConfigError(f"FleetVectorEnv: render_mode must be None, got {cfg.render_mode!r}")
         if autoreset_mode not in AUTORESET_MODES:

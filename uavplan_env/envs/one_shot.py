@@ -117,6 +117,10 @@ class UAVPathOneShotEnv(SingleUAVBase):
         info["step"] = 1
         info["waypoints"] = np.array(wp[0, 0], dtype=np.float64)
         self._flown = wp[0]
+        if self.config.fly_check:
+            from uavplan_env.flight import flight_info
+
+            info.update(flight_info(self.scenario, wp[0], rich=self.config.rich_info))
         self._done = True
         if self.render_mode == "human":
             self.render()

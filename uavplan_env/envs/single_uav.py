@@ -209,6 +209,10 @@ class UAVPathEnv(SingleUAVBase):
         info["is_success"] = bool(terminated and info["feasible"])
         info["step"] = k
         info["waypoints"] = self._planner.waypoints[0, 0].copy()
+        if terminated and self.config.fly_check:
+            from uavplan_env.flight import flight_info
+
+            info.update(flight_info(self.scenario, self._planner.waypoints[0], rich=self.config.rich_info))
         self._done = terminated
         if self.render_mode == "human":
             self.render()

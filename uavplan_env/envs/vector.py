@@ -92,6 +92,7 @@ class _UAVVectorBase(VectorEnv):
             raise ValueError(f"num_envs must be an int >= 1, got {num_envs!r}")
         self.num_envs = int(num_envs)
         self.config = cfg = make_config(config, kwargs, type(self).__name__)
+        cfg.check_not_batched(type(self).__name__)
         cfg.check_single(type(self).__name__)
         self.randomize = cfg.randomize
         self.difficulty = cfg.difficulty

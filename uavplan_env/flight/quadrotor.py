@@ -4,7 +4,7 @@
 
 1. scales its points to metres (``settings.scale`` metres per world unit; a scenario in metres,
    ``Scenario.units == "m"``, has scale 1), merges legs shorter than :data:`MIN_LEG_SECONDS` of flight,
-   and builds RotorPy's minimum-snap trajectory through the points
+   splits legs longer than :data:`MAX_LEG_SECONDS` into equal pieces, and builds RotorPy's minimum-snap trajectory through the points
    (``rotorpy.trajectories.minsnap.MinSnap``: piecewise 7th-order polynomials, time allocated by
    ``v_avg`` = the UAV's speed in m/s, at rest at start and goal);
 2. flies it with RotorPy's simulation loop: the ``Multirotor`` quadrotor model (``settings.vehicle``:
@@ -83,6 +83,11 @@ V_MAX_FACTOR = 4.0
 #: paper-single plan, a 1.9 m last leg after a 26 m one asked for 135 m/s at 5 m/s; merged below 2 s,
 #: the reference peaks at 9 m/s).
 MIN_LEG_SECONDS = 2.0
+#: Legs longer than this many seconds of flight are split into equal pieces on the leg (the
+#: trajectory still passes every mission point, and follows the straight legs closer): MinSnap's
+#: quadratic program in t^7 over a 80-second leg is too ill-conditioned for its solver (a 30 km
+#: jacksboro-single mission at 12 m/s found no trajectory).
+MAX_LEG_SECONDS = 10.0
 #: ... and never shorter than this (metres): RotorPy's MinSnap drops such points itself but then
 #: mis-allocates the segment times.
 MIN_LEG_M = 0.15
@@ -134,7 +139,7 @@ class FlightSettings:
     scale: float = DEFAULT_SCALE
     speed: float | None = None
     sim_rate: float = 100.0
-    max_seconds: float = 600.0
+    max_seconds: float = 3600.0
     wind: str = "none"
     vehicle: str = "hummingbird"
     seed: int = 0
@@ -288,6 +293,15 @@ def _merge_close(P: np.ndarray, eps: float) -> np.ndarray:
     return P[keep + [n - 1]] if n > 1 else P
 
 
+def _split_long(P: np.ndarray, longest: float) -> np.ndarray:
+    """P (k, 3) with every leg longer than ``longest`` split into equal pieces along it."""
+    out = [P[:1]]
+    for a, b in zip(P[:-1], P[1:], strict=True):
+        n = max(int(np.ceil(np.linalg.norm(b - a) / longest - 1e-9)), 1)
+        out.append(a + np.outer(np.arange(1, n + 1) / n, b - a))
+    return np.concatenate(out)
+
+
 def _fly_one(
     m: Mission, speed_ms: float, scale: float, origin: np.ndarray, settings: FlightSettings, planned_m: np.ndarray
 ) -> UAVFlight:
@@ -301,7 +315,13 @@ def _fly_one(
     P = _merge_close((m.points - origin) * scale, max(MIN_LEG_M, MIN_LEG_SECONDS * speed_ms))
     if P.shape[0] < 2:  # start on the goal: hover there
         P = np.vstack([P[:1], P[:1] + [0.0, 0.0, 2 * MIN_LEG_M]])
-    traj = MinSnap(P, v_avg=speed_ms, v_max=V_MAX_FACTOR * speed_ms, verbose=False)
+    P = _split_long(P, MAX_LEG_SECONDS * speed_ms)
+    try:  # MinSnap indexes its QP solution without checking it: a failed solve is a TypeError
+        traj = MinSnap(P, v_avg=speed_ms, v_max=V_MAX_FACTOR * speed_ms, verbose=False)
+    except TypeError:
+        traj = None
+    if traj is None or not np.all(np.isfinite(traj.x_poly)):
+        raise ArgumentError(f"UAV {m.uav}: RotorPy's MinSnap found no trajectory through the mission's {len(P)} points")
     duration = float(traj.t_keyframes[-1])
     vehicle = Multirotor(params, initial_state={**_initial_state(params), "x": P[0].copy()})
     # hover-at-goal ends the run; the cap bounds it (the trajectory and a settling margin)

@@ -21,7 +21,7 @@ from uavplan_env.flight.quadrotor import FlightResult, FlightSettings, fly
 from uavplan_env.scenario import Scenario
 from uavplan_env.world import World
 
-__all__ = ["flown_samples", "flown_verdict"]
+__all__ = ["flight_info", "flown_samples", "flown_verdict"]
 
 
 def flown_samples(sc: Scenario, waypoints: Any = None, polylines: Any = None) -> np.ndarray:
@@ -51,3 +51,20 @@ def flown_verdict(
     world = World(sc)
     ms = missions(sc, S, spacing=spacing, tolerance=tolerance, world=world)
     return fly(sc, ms, S, settings, world)
+
+
+def flight_info(sc: Scenario, waypoints: Any, rich: bool = False) -> dict[str, Any]:
+    """The flown verdict of an episode's waypoints (n_uav, n_waypoints, 3) as info entries (what
+    ``fly_check=True`` adds at episode end): ``flight_feasible`` (bool), ``flight_time`` (s of the
+    first violation, NaN when feasible), ``flight_tracking_error_max`` (m); with ``rich`` also
+    ``flight_reason`` (str). Default :class:`FlightSettings`; never part of the reward."""
+    r = flown_verdict(sc, waypoints=waypoints)
+    v = r.violation
+    info: dict[str, Any] = {
+        "flight_feasible": bool(r.feasible),
+        "flight_time": float("nan") if v is None else float(v["time"]),
+        "flight_tracking_error_max": float(r.tracking_error_max),
+    }
+    if rich:
+        info["flight_reason"] = "" if v is None else str(v["reason"])
+    return info
