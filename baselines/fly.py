@@ -123,7 +123,10 @@ def run(args: argparse.Namespace) -> int:
     scale = settings.scale_for(sc)
     for line in describe_missions(ms, scale):
         print(line)
-    flight = fly(sc, ms, S, settings)
+    try:
+        flight = fly(sc, ms, S, settings)
+    except ArgumentError as exc:  # e.g. MinSnap found no trajectory through a mission: one line
+        raise _usage("fly", f"{exc}; try other --spacing, --tolerance or --speed") from None
     doc = {
         "result_dir": str(args.result_dir),
         "scenario": sc.name,
