@@ -112,7 +112,6 @@ def make_algorithm(name: str, k: int, pop_size: int) -> Any:
 
 def run_moea(name: str, problem: Any, budget: int, pop_size: int, seed: int) -> MOResult:
     """One run of pymoo's ``name`` on ``problem`` (a PlanningProblem); see the module docstring."""
-    from pymoo.termination.default import DefaultMultiObjectiveTermination  # noqa: F401 (pymoo's own import order)
     from pymoo.termination.max_eval import MaximumFunctionCallTermination
 
     global PlanningPymooProblem
