@@ -103,12 +103,12 @@ def _rows(out):
 def test_bench_pareto_writes_fronts_hypervolumes_and_pictures(tmp_path):
     from pymoo.indicators.hv import HV
 
-    # the command at a small budget (sdscho-ws: 24 evaluations per weight)
-    args = ["pareto", "--scenarios", "paper-single", "--algorithms", "nsga2,moead,sdscho-ws", *TINY]
+    # the command at a small budget (sdscho-ws: 24 evaluations per weight), and a second sweep
+    args = ["pareto", "--scenarios", "paper-single", "--algorithms", "nsga2,moead,sdscho-ws,pso-ws", *TINY]
     s = tmp_path / "s"
     assert bench(*args, "--backend", "serial", "--out", str(s)) == 0
     rows = read_results(s)
-    assert len(rows) == 6
+    assert len(rows) == 8
     for r in rows:
         run = load_run(s, r["key"])
         ref = np.array([float(v) for v in r["reference"].split(";")])
@@ -122,7 +122,7 @@ def test_bench_pareto_writes_fronts_hypervolumes_and_pictures(tmp_path):
     assert "| nsga2 | 2 | " in text and "IGD+ mean" in text and "across the weight grid" in text
     # resumable: the same command with --resume runs nothing again
     assert bench(*args, "--backend", "serial", "--resume", "--out", str(s)) == 0
-    assert len(read_results(s)) == 6
+    assert len(read_results(s)) == 8
 
 
 @pytest.mark.slow

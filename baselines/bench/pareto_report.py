@@ -188,9 +188,10 @@ def _attainment(
 
 
 def _weight_grid(out: Path, task: str, algs: list[str], by: dict[tuple[str, ...], list[dict[str, str]]]) -> str:
-    """Per weight of the grid: each sweep's mean best weighted sum over runs and its rank among the sweeps."""
+    """Per weight of the grid: each sweep's mean best weighted sum over runs and its rank among the sweeps
+    (with at least two sweeps)."""
     sweeps = [a for a in algs if a.endswith("-ws") and by.get((task, a))]
-    if not sweeps:
+    if len(sweeps) < 2:  # a ranking needs two
         return ""
     best: dict[str, np.ndarray] = {}
     feas: dict[str, np.ndarray] = {}
