@@ -37,7 +37,11 @@ def test_the_wheel_holds_every_best_known_entry(wheel_names) -> None:
 
 
 def test_the_wheel_holds_the_package_data(wheel_names) -> None:
-    builtin = {p.name for p in (ROOT / "uavplan_env" / "scenario" / "builtin").glob("*.toml")}
+    tracked = subprocess.run(
+        ["git", "ls-files", "uavplan_env/scenario/builtin"], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    builtin = {Path(p).name for p in tracked.stdout.split()}  # every built-in scenario and its data files
+    assert any(n.endswith(".toml") for n in builtin)
     assert {Path(n).name for n in wheel_names if n.startswith("uavplan_env/scenario/builtin/")} == builtin
     assert any(n.startswith("baselines/hyperparams/") and n.endswith(".yml") for n in wheel_names)
 
