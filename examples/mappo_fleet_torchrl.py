@@ -112,7 +112,9 @@ def main(argv=None):
     ap.add_argument("--lr", type=float, default=3e-4)
     ap.add_argument("--hidden", type=int, default=64)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--threads", type=int, default=1, help="torch threads (1: fastest for small MLPs)")
     args = ap.parse_args(argv)
+    torch.set_num_threads(args.threads)
     torch.manual_seed(args.seed)
     size = tuple(int(v) for v in args.fleet_size.split(",")) if args.fleet_size else None
     env = FleetTorchEnv(args.num_envs, scenario=args.scenario, fleet_size=size, seed=args.seed)
