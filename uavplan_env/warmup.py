@@ -115,7 +115,8 @@ def _straight_control_points(cs: Any, n_waypoints: int, fleets: int) -> np.ndarr
     """(fleets, n_uav, n_waypoints + 2, 3): every UAV's start-goal line, a valid kernel input."""
     t = np.linspace(0.0, 1.0, n_waypoints + 2)[:, None]
     line = cs.starts[:, None, :] * (1.0 - t) + cs.goals[:, None, :] * t  # (n_uav, n_control, 3)
-    return np.ascontiguousarray(np.broadcast_to(line, (fleets, *line.shape)))
+    # a writable copy: numba compiles a read-only array (broadcast_to's view) as another type
+    return np.array(np.broadcast_to(line, (fleets, *line.shape)))
 
 
 def warm_up(
