@@ -191,7 +191,8 @@ def planner_budget(args) -> str:
     """How a planner run is budgeted, for the line printed before it: ``"2 s each"`` (wall seconds
     per UAV) for the sampling planners; the grid's resolution for ``astar``, which has no time limit."""
     if args.algorithm in GRID_PLANNERS:
-        return f"grid resolution {args.resolution:g}, no time limit (the grid search runs to completion)"
+        res = "of the scenario's scale" if args.resolution is None else f"{args.resolution:g}"  # None: the default
+        return f"grid resolution {res}, no time limit (the grid search runs to completion)"
     return f"{args.time_limit:g} s each"
 
 

@@ -84,7 +84,7 @@ def test_plan_cli_says_when_a_planner_finds_nothing(tmp_path, monkeypatch, capsy
     toml = tmp_path / "pillar.toml"
     ue.save_scenario(pillar_world(), toml)
     out = tmp_path / "out"
-    args = _plan_args(out, "--scenario", str(toml), "--algorithm", "astar", "--resolution", "2", "--no-pictures")
+    args = _plan_args(out, "--scenario", str(toml), "--algorithm", "astar", "--no-pictures")  # default resolution
     assert plan.run(args) == plan.NOT_FOUND == 3
     err = capsys.readouterr().err
     assert "astar found no path for UAV 1" in err and "exit status 3" in err
