@@ -13,6 +13,12 @@ shipped (10 waypoints, 100 samples), on populations of 1024 random decision vect
   flight-model change), imported beside this one and timed on the same decision vectors,
   alternating call by call (all threads and 1 thread).
 
+Buildings (issue 24): a 10 km x 10 km elevation scenario in metres (a window of the built-in
+Jacksboro ground resampled to 30 m cells, 334 x 334 nodes) with a city of 300 buildings, scored
+on the same kind of population as ``paper-single``; its time per path over paper-single's, both
+measured alternating call by call in this run (the issue's bound: at most 1.5x). ``--only
+buildings`` prints that row alone.
+
 Then a scaling table: microseconds per fleet against the number of UAVs (1-16, on a procedural
 map), of waypoints (5-40) and of samples (50-400), one varied at a time from (3 UAVs, 10, 100).
 The naive loop's costs are checked against the batched ones before timing. Usage::
@@ -109,6 +115,80 @@ def interleaved(fn_this, fn_that, n_items: int, rounds: int = 15) -> tuple[float
     return n_items / min(this), n_items / min(that)
 
 
+def city_on_dem(n_buildings: int = 300, cell: float = 30.0, side: float = 10_000.0) -> ue.Scenario:
+    """A ``side`` x ``side`` metre scenario: the built-in Jacksboro ground (100 m cells) from its
+    south-west corner, resampled bilinearly to ``cell`` metre cells, and a city of ``n_buildings``
+    rectangular buildings (40-70 m by 30-50 m, 10-60 m tall) on a street grid around the centre;
+    one UAV crossing it diagonally 150 m above the ground (10 waypoints, 100 samples, as paper-single)."""
+    from uavplan_env.scenario.geo import metric_penalty
+    from uavplan_env.world.procedural import jacksboro_grid
+
+    z = jacksboro_grid()
+    src = ue.HeightGrid(z, (0.0, 100.0 * (z.shape[1] - 1), 0.0, 100.0 * (z.shape[0] - 1)))
+    n = int(round(side / cell)) + 1
+    g = np.linspace(0.0, side, n)
+    ground = ue.Terrain(grid=src).height(g[None, :], g[:, None])
+    grid = ue.HeightGrid(ground, (0.0, side, 0.0, side))
+    rng = np.random.default_rng(24)
+    k = int(np.ceil(np.sqrt(n_buildings)))
+    pitch = 110.0
+    x0 = side / 2 - k * pitch / 2
+    tables = []
+    for b in range(n_buildings):
+        cx, cy = x0 + (b % k + 0.5) * pitch, x0 + (b // k + 0.5) * pitch
+        w, d = rng.uniform(20.0, 35.0), rng.uniform(15.0, 25.0)
+        fp = [[cx - w, cy - d], [cx + w, cy - d], [cx + w, cy + d], [cx - w, cy + d]]
+        tables.append({"footprint": fp, "height": float(rng.uniform(10.0, 60.0))})
+    top = float(ground.max()) + 400.0
+    box = [[0.0, side], [0.0, side], [float(ground.min()) - 10.0, top]]
+    const, slope = metric_penalty(box)
+    h = ue.Terrain(grid=grid).height
+    start, goal = np.array([200.0, 200.0]), np.array([side - 200.0, side - 200.0])
+    return ue.Scenario(
+        starts=[[*start, float(h(*start)) + 150.0]],
+        goals=[[*goal, float(h(*goal)) + 150.0]],
+        name=f"dem-city-{n_buildings}",
+        units="m",
+        x_range=(0.0, side),
+        y_range=(0.0, side),
+        z_range=(box[2][0], top),
+        height_grid=grid,
+        buildings=tables,
+        min_clearance=30.0,
+        safe_separation=100.0,
+        penalty=const,
+        penalty_slope=slope,
+    )
+
+
+def buildings_row(pop: int) -> None:
+    """The issue-24 row: time per path on :func:`city_on_dem` over paper-single's, alternating calls."""
+    sc_city = city_on_dem()
+    out = []
+    for sc in (ue.load_scenario("paper-single"), sc_city):
+        prob = ue.PlanningProblem(sc, encoding="free")
+        W = prob.decode(np.random.default_rng(0).uniform(prob.lower, prob.upper, (pop, prob.dim)))
+        cost = ue.PathCost(sc)
+        cost(W)  # compile / build the tables
+        out.append((cost, W))
+    (c_ps, W_ps), (c_city, W_city) = out
+    ps, city = interleaved(lambda: c_ps(W_ps), lambda: c_city(W_city), pop)  # paths per CPU second
+    viol = np.mean(["building" in r for r in c_city(W_city).reason])
+    g = sc_city.height_grid
+    print(
+        f"\nbuildings: {sc_city.name}: {g.extent[1] / 1000:g} km x {g.extent[3] / 1000:g} km, "
+        f"{g.z.shape[1]} x {g.z.shape[0]} nodes ({g.extent[1] / (g.z.shape[1] - 1):g} m cells), "
+        f"{len(sc_city.buildings)} buildings ({viol:.0%} of the paths hit one)"
+    )
+    print(f"{'scenario':<18} {'paths/s':>10} {'us/path':>9}")
+    print(f"{'paper-single':<18} {ps:10.0f} {1e6 / ps:9.2f}")
+    print(f"{sc_city.name:<18} {city:10.0f} {1e6 / city:9.2f}")
+    print(
+        f"time per path {sc_city.name} / paper-single: {ps / city:.2f}x (bound 1.5x; CPU time, best of 15 calls "
+        "alternating in one process, all threads)"
+    )
+
+
 def fleet_of(n_uav: int) -> ue.Scenario:
     """A procedural medium map with ``n_uav`` UAVs crossing it west to east, 6 units apart."""
     base = ue.random_scenario(0, "easy")
@@ -163,6 +243,7 @@ def main(argv=None) -> int:
         help="also time uavplan_env at git revision REV on the same vectors (e.g. the model it replaces)",
     )
     ap.add_argument("--no-scaling", action="store_true", help="skip the scaling table")
+    ap.add_argument("--only", choices=("buildings",), default=None, help="print only this row")
     args = ap.parse_args(argv)
     numba_threads = None
     if ue.cost.numba_available():
@@ -173,6 +254,10 @@ def main(argv=None) -> int:
         f"pop {args.pop} per call; numba: {'threads ' + str(numba_threads) if numba_threads else 'not installed'}; "
         f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())} on {os.cpu_count()} CPUs"
     )
+    if args.only == "buildings":
+        buildings_row(args.pop)
+        print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+        return 0
     rows = []
     tmp = tempfile.TemporaryDirectory()
     old_pkg = load_revision(args.against, tmp.name) if args.against else None
@@ -252,6 +337,7 @@ def main(argv=None) -> int:
         "wall = items per wall second; cpu = items per CPU second of this process (fairer on a loaded machine, "
         "but it charges both threads)." % rows[0][2]
     )
+    buildings_row(args.pop)
     if not args.no_scaling:
         scaling(min(args.pop, 500), args.seconds / 2)
     print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")

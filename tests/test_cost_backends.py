@@ -22,7 +22,7 @@ import uavplan_env as ue
 from uavplan_env import _backend, cost
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENARIOS = ["paper-single", "paper-three", "dense-threats", "crossing-fleet", "hetero-three"]
+SCENARIOS = ["paper-single", "paper-three", "dense-threats", "crossing-fleet", "hetero-three", "city-fleet"]
 
 
 # ---------------------------------------------------------------------- one backend rule
@@ -105,7 +105,16 @@ def test_kernel_stages_match_the_reference_functions(name: str, kernels: Any) ->
     # the per-path stages, each on the reference's samples
     height, terrain, box = cost.sample_terms(cs, S)
     length, radar, nofly, climb = cost.segment_terms(cs, S)
+    building = cost.building_terms(cs, S)
     curve, turn = cost.turn_terms(cs, S)
+    nb = cs.bldg_box.shape[0]
+    scratch_b = (
+        np.empty(cs.bldg_max_edges + 2),
+        np.empty(nb, np.int64),
+        np.empty(nb),
+        np.empty(nb, np.int64),
+        np.empty(6),
+    )
     seg = np.empty((P, U, n - 1))
     for p in range(P):
         for u in range(U):
@@ -118,6 +127,9 @@ def test_kernel_stages_match_the_reference_functions(name: str, kernels: Any) ->
             for g, w in zip(got, want, strict=True):
                 np.testing.assert_allclose(g, w[p, u], rtol=1e-10, atol=1e-12)
             np.testing.assert_allclose(seg[p, u], np.linalg.norm(np.diff(S[p, u], axis=0), axis=-1), rtol=1e-14)
+            got = kernels.building_terms(S[p, u], cs, *scratch_b)
+            assert got[0] == building[0][p, u]
+            np.testing.assert_allclose(got[1], building[1][p, u], rtol=1e-10, atol=1e-12)
             got = kernels.turn_terms(S[p, u], seg[p, u], cs, u)
             # the largest angle is acos(min cos): near a straight line one ulp of the cosine
             # (1.1e-16) moves it by sqrt(2.2e-16) ~ 1.5e-8 rad, hence its looser tolerance

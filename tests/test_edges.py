@@ -103,7 +103,8 @@ def test_random_scenario_bad_parameters_are_named_up_front(kwargs, name, allowed
     [
         ((-1,), "seed_or_generator", "an int seed >= 0"),
         ((0, ["hard"]), "difficulty", "easy | medium | hard"),
-        ((0, "hard", 10**400), "n_uav", "an integer in [1, 8]"),
+        ((0, "hard", 10**400), "n_uav", "an integer in [1, 32]"),
+        ((0, "hard", 33), "n_uav", "an integer in [1, 32]"),
     ],
 )
 def test_random_scenario_bad_seed_difficulty_fleet_are_named(args, name, allowed):

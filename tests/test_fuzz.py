@@ -21,6 +21,7 @@ docs/model.md "Limits" come from ``pytest -m slow tests/test_fuzz.py -s``, which
 from __future__ import annotations
 
 import copy
+import json
 import resource
 import time
 import tomllib
@@ -37,7 +38,7 @@ import uavplan_env as ue
 
 CASE_SECONDS = 5.0
 PEAK_BYTES = 1 << 30  # peak resident size of the test process (ru_maxrss is in KiB on Linux)
-BUILTINS = ("paper-single", "paper-three", "dense-threats", "crossing-fleet", "hetero-three")
+BUILTINS = ("paper-single", "paper-three", "dense-threats", "crossing-fleet", "hetero-three", "city-single")
 SETTINGS = dict(deadline=None, database=None, suppress_health_check=list(HealthCheck))
 OUTCOMES: Counter[str] = Counter()  # what the scenario fuzz saw (printed by the slow test)
 
@@ -245,6 +246,9 @@ def _load_case(tmp_path, data: bytes) -> str:
     """Load one scenario file; the outcome's name. Fails the test on anything but the allowed ends."""
     path = tmp_path / "case.toml"
     path.write_bytes(data)
+    for grid in ("city-single.grid.npy",):  # the side files the built-ins name, so their other fields are reached
+        if not (tmp_path / grid).exists():
+            (tmp_path / grid).write_bytes((resources.files("uavplan_env.scenario") / "builtin" / grid).read_bytes())
     rss0, t0 = _maxrss(), time.perf_counter()
     try:
         sc = ue.load_scenario(path)
@@ -297,6 +301,52 @@ def test_fuzz_scenario_text_slow(tmp_path_factory, data):
 
 
 @pytest.mark.slow
+@st.composite
+def mutated_geojson(draw) -> bytes:
+    """The city's buildings as a GeoJSON FeatureCollection with one to three mutations (or its text
+    with bytes changed)."""
+    doc = copy.deepcopy(DOCS["city-single"])  # the mutations below change lists in place
+    feats = [
+        {
+            "type": "Feature",
+            "properties": {"height": t["height"]},
+            "geometry": {"type": "Polygon", "coordinates": [t["footprint"] + t["footprint"][:1]]},
+        }
+        for t in doc["threats"]["building"][:6]
+    ]
+    gj: dict = {"type": "FeatureCollection", "features": feats}
+    for _ in range(draw(st.integers(1, 3))):
+        paths = [p for p, _ in _paths(gj) if p]
+        path = draw(st.sampled_from(paths))
+        try:
+            if draw(st.booleans()):
+                _set(gj, path, copy.deepcopy(draw(_VALUES)))
+            else:
+                target = _get(gj, path)
+                if isinstance(target, list) and target:
+                    target.extend([copy.deepcopy(target[0])] * draw(st.sampled_from([1, 10, 1100, 10_001])))
+        except (KeyError, IndexError, TypeError):
+            pass
+    try:
+        text = json.dumps(gj, allow_nan=True).encode()
+    except (TypeError, ValueError, RecursionError):
+        text = b"{"
+    if draw(st.booleans()):
+        i = draw(st.integers(0, len(text)))
+        text = text[:i] + draw(st.binary(min_size=1, max_size=6)) + text[i:]
+    return text
+
+
+@settings(max_examples=60, **SETTINGS)
+@given(gj=mutated_geojson())
+def test_fuzz_buildings_geojson(tmp_path_factory, gj):
+    tmp = tmp_path_factory.mktemp("gj")
+    (tmp / "city.geojson").write_bytes(gj)
+    doc = copy.deepcopy(DOCS["city-single"])
+    doc["threats"]["buildings"] = "city.geojson"
+    _load_case(tmp, _to_toml(doc).encode())
+
+
 def test_fuzz_report():
     """Runs after the slow fuzz above (file order): prints how the cases ended."""
     total = sum(OUTCOMES.values())

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 import uavplan_env as ue
-from uavplan_env.terms import CATEGORIES, CLIMB, NOFLY, OUT_OF_MAP, RADAR, TERRAIN
+from uavplan_env.terms import BUILDING, CATEGORIES, CLIMB, NOFLY, OUT_OF_MAP, RADAR, TERRAIN
 from uavplan_env.world import World
 
 FLAT = ue.HeightGrid(np.zeros((2, 2)), (0.0, 100.0, 0.0, 100.0))
-BUILT_INS = ["paper-single", "paper-three", "crossing-fleet", "dense-threats", "hetero-three"]
+BUILT_INS = ["paper-single", "paper-three", "crossing-fleet", "dense-threats", "hetero-three", "city-single"]
 
 
 def threat_world(**kw) -> World:
@@ -170,7 +170,7 @@ def test_cost_verdicts_agree_with_world(name, backend):
         ]
     )
     cost_reason = res.per_uav_reason.T.reshape(-1)
-    for c, flags in ((TERRAIN, pts), (OUT_OF_MAP, pts), (RADAR, seg), (NOFLY, seg), (CLIMB, seg)):
+    for c, flags in ((TERRAIN, pts), (OUT_OF_MAP, pts), (RADAR, seg), (NOFLY, seg), (BUILDING, seg), (CLIMB, seg)):
         in_cost = np.array([CATEGORIES[c] in r.split("+") for r in cost_reason])
         np.testing.assert_array_equal(flags[:, c], in_cost, err_msg=f"{name}: {CATEGORIES[c]}")
     world_free = ~(pts | seg).any(axis=1)

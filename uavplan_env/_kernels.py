@@ -334,6 +334,62 @@ def grid_cell(v: float, lo: float, scale: float, n: int) -> int:
 
 
 @njit(cache=True, inline="always")
+def visit_cell(
+    c: int,
+    nh: int,
+    x0: float,
+    y0: float,
+    z0: float,
+    dx: float,
+    dy: float,
+    dz: float,
+    lo: np.ndarray,
+    gstart: np.ndarray,
+    gids: np.ndarray,
+    box: np.ndarray,
+    edges: np.ndarray,
+    estart: np.ndarray,
+    ts: np.ndarray,
+    hid: np.ndarray,
+    hfr: np.ndarray,
+    seen: np.ndarray,
+    stamp: int,
+) -> int:
+    """The buildings of grid cell ``c`` not yet seen by this segment (``seen[b] == stamp``): box
+    test (``lo`` = the segment's xlo, xhi, ylo, yhi, zlo), then the exact test; each hit inserted
+    into ``hid``/``hfr`` in building order. Returns the new hit count."""
+    for r in range(gstart[c], gstart[c + 1]):
+        b = gids[r]
+        if seen[b] == stamp:
+            continue
+        seen[b] = stamp
+        if lo[0] > box[b, 1] or lo[1] < box[b, 0] or lo[2] > box[b, 3] or lo[3] < box[b, 2] or lo[4] > box[b, 4]:
+            continue
+        # the footprint's box wholly on one side of the segment's line (beyond lo[5], far above the
+        # rounding of these products) cannot meet the segment: a diagonal segment's box overlaps many
+        # buildings its line misses
+        s0 = dx * (box[b, 2] - y0) - dy * (box[b, 0] - x0)
+        s1 = dx * (box[b, 2] - y0) - dy * (box[b, 1] - x0)
+        s2 = dx * (box[b, 3] - y0) - dy * (box[b, 0] - x0)
+        s3 = dx * (box[b, 3] - y0) - dy * (box[b, 1] - x0)
+        if (s0 > lo[5] and s1 > lo[5] and s2 > lo[5] and s3 > lo[5]) or (
+            s0 < -lo[5] and s1 < -lo[5] and s2 < -lo[5] and s3 < -lo[5]
+        ):
+            continue
+        h, f = seg_building(x0, y0, z0, dx, dy, dz, box[b, 4], edges, estart[b], estart[b + 1], ts)
+        if h:
+            k = nh  # insertion by building id: hits are rare, a few per segment at most
+            while k > 0 and hid[k - 1] > b:
+                hid[k] = hid[k - 1]
+                hfr[k] = hfr[k - 1]
+                k -= 1
+            hid[k] = b
+            hfr[k] = f
+            nh += 1
+    return nh
+
+
+@njit(cache=True, inline="always")
 def seg_buildings(
     x0: float,
     y0: float,
@@ -341,55 +397,83 @@ def seg_buildings(
     dx: float,
     dy: float,
     dz: float,
-    cs: CompiledScenario,
+    fr: np.ndarray,
+    gn: np.ndarray,
+    gstart: np.ndarray,
+    gids: np.ndarray,
+    gtop: np.ndarray,
+    box: np.ndarray,
+    edges: np.ndarray,
+    estart: np.ndarray,
     ts: np.ndarray,
     hid: np.ndarray,
     hfr: np.ndarray,
+    seen: np.ndarray,
+    stamp: int,
+    lo: np.ndarray,
 ) -> tuple[bool, float]:
-    """Buildings test of one segment: (inside any prism, summed length inside the prisms). Only the
-    buildings listed in the grid cells the segment's box touches are visited, each once (at the
-    first cell its box and the segment's box share), and only those whose box (footprint box, z <=
-    roof) meets the segment's get the exact test (:func:`seg_building`). The fractions inside are
-    summed in building order (kept sorted in the scratch ``hid``, ``hfr``, (n_bldg,) each), so the sum
-    is the same bits whatever the grid (the reference sums in that order too)."""
-    fr = cs.bgrid_frame
-    xlo = min(x0, x0 + dx)
-    xhi = max(x0, x0 + dx)
-    ylo = min(y0, y0 + dy)
-    yhi = max(y0, y0 + dy)
-    zlo = min(z0, z0 + dz)
-    if xlo > fr[1] or xhi < fr[0] or ylo > fr[3] or yhi < fr[2]:
-        return False, 0.0
-    nx = cs.bgrid_n[0]
-    ny = cs.bgrid_n[1]
-    i0 = grid_cell(xlo, fr[0], fr[4], nx)
-    i1 = grid_cell(xhi, fr[0], fr[4], nx)
-    j0 = grid_cell(ylo, fr[2], fr[5], ny)
-    j1 = grid_cell(yhi, fr[2], fr[5], ny)
-    box = cs.bldg_box
+    """Buildings test of one segment: (inside any prism, summed length inside the prisms).
+
+    Only the buildings listed in the grid cells the segment passes through are visited, each once
+    (``seen[b] == stamp``, a stamp unique to the segment among the calls sharing ``seen``), and
+    only those whose box (footprint box, z <= roof) meets the segment's get the exact test
+    (:func:`seg_building`). The cells: along the segment's major axis (the larger of |dx|, |dy|),
+    cell by cell, the minor-axis range the line spans over that cell's slab (slope at most 1, so
+    rounding moves it by far less than the margin ``tol`` it is widened by), clamped to the
+    segment's box. Every point of the segment lies in a visited cell by the cell formula
+    (:func:`grid_cell`) that listed each building in every cell its box touches, so no building the
+    segment meets is skipped. The fractions inside are summed in building order (kept sorted in the
+    scratch ``hid``, ``hfr``), so the sum is the same bits whatever the grid (the reference sums in
+    that order too). The grid and building arrays come one by one (``bgrid_frame``, ``bgrid_n``,
+    ``bgrid_start``, ``bgrid_ids``, ``bgrid_top``, ``bldg_box``, ``bldg_edges``, ``bldg_start`` of the
+    CompiledScenario), not as the struct: a call per segment then moves no reference counts of the
+    struct's other arrays. Cheap rejections before a building's exact test: the segment above the highest
+    roof (``bgrid_frame[6]``) or above every roof of a cell (``bgrid_top``), the boxes apart, the
+    footprint's box on one side of the segment's line. ``lo``: scratch of 6."""
+    x1 = x0 + dx
+    y1 = y0 + dy
+    lo[0] = min(x0, x1)
+    lo[1] = max(x0, x1)
+    lo[2] = min(y0, y1)
+    lo[3] = max(y0, y1)
+    lo[4] = min(z0, z0 + dz)
+    if lo[0] > fr[1] or lo[1] < fr[0] or lo[2] > fr[3] or lo[3] < fr[2] or lo[4] > fr[6]:
+        return False, 0.0  # off the buildings' union box, or above the highest roof
+    lo[5] = 1e-9 * (abs(dx) + abs(dy)) * (1.0 + abs(x0) + abs(y0) + abs(dx) + abs(dy) + fr[7])
+    nx = gn[0]
+    ny = gn[1]
+    xmajor = abs(dx) >= abs(dy)
+    if xmajor:
+        u0, du, ulo, uhi, fu, su, nu = x0, dx, lo[0], lo[1], fr[0], fr[4], nx
+        v0, dv, vlo, vhi, fv, sv, nv = y0, dy, lo[2], lo[3], fr[2], fr[5], ny
+    else:
+        u0, du, ulo, uhi, fu, su, nu = y0, dy, lo[2], lo[3], fr[2], fr[5], ny
+        v0, dv, vlo, vhi, fv, sv, nv = x0, dx, lo[0], lo[1], fr[0], fr[4], nx
+    m0 = grid_cell(ulo, fu, su, nu)
+    m1 = grid_cell(uhi, fu, su, nu)
+    slope = dv / du if m1 > m0 else 0.0  # |slope| <= 1; m1 > m0 implies du != 0
+    tol = 1e-7 / sv + 1e-12 * (abs(u0) + abs(du) + abs(v0) + abs(dv))
     nh = 0
-    for j in range(j0, j1 + 1):
-        for i in range(i0, i1 + 1):
-            c = j * nx + i
-            for r in range(cs.bgrid_start[c], cs.bgrid_start[c + 1]):
-                b = cs.bgrid_ids[r]
-                # visit a building once: at the first cell shared by its box and the segment's box
-                if max(i0, cs.bldg_cell0[b, 0]) != i or max(j0, cs.bldg_cell0[b, 1]) != j:
-                    continue
-                if xlo > box[b, 1] or xhi < box[b, 0] or ylo > box[b, 3] or yhi < box[b, 2] or zlo > box[b, 4]:
-                    continue
-                h, f = seg_building(
-                    x0, y0, z0, dx, dy, dz, box[b, 4], cs.bldg_edges, cs.bldg_start[b], cs.bldg_start[b + 1], ts
-                )
-                if h:
-                    k = nh  # insertion by building id: hits are rare, a few per segment at most
-                    while k > 0 and hid[k - 1] > b:
-                        hid[k] = hid[k - 1]
-                        hfr[k] = hfr[k - 1]
-                        k -= 1
-                    hid[k] = b
-                    hfr[k] = f
-                    nh += 1
+    for m in range(m0, m1 + 1):
+        if m0 == m1:
+            a = vlo
+            b = vhi
+        else:
+            ua = ulo if m == m0 else max(ulo, fu + m / su)
+            ub = uhi if m == m1 else min(uhi, fu + (m + 1) / su)
+            va = v0 + (ua - u0) * slope
+            vb = v0 + (ub - u0) * slope
+            a = max(min(va, vb) - tol, vlo)
+            b = min(max(va, vb) + tol, vhi)
+        n0 = grid_cell(a, fv, sv, nv)
+        n1 = grid_cell(b, fv, sv, nv)
+        for n in range(n0, n1 + 1):
+            c = n * nx + m if xmajor else m * nx + n
+            if lo[4] > gtop[c]:  # above every roof of the cell
+                continue
+            nh = visit_cell(
+                c, nh, x0, y0, z0, dx, dy, dz, lo, gstart, gids, box, edges, estart, ts, hid, hfr, seen, stamp
+            )
     if nh == 0:
         return False, 0.0
     frac = 0.0
@@ -590,19 +674,34 @@ def segment_terms(
 
 @njit(cache=True, inline="always")
 def building_terms(
-    Su: np.ndarray, cs: CompiledScenario, ts: np.ndarray, hid: np.ndarray, hfr: np.ndarray
+    Su: np.ndarray,
+    cs: CompiledScenario,
+    ts: np.ndarray,
+    hid: np.ndarray,
+    hfr: np.ndarray,
+    seen: np.ndarray,
+    lo: np.ndarray,
 ) -> tuple[bool, float]:
     """The buildings along one path's samples Su (n, 3): (violated, depth = summed length inside the
     prisms over the intervals / their number), by :func:`seg_buildings` on every interval; ``ts``
-    (at least ``cs.bldg_max_edges + 2``), ``hid``, ``hfr`` (n_bldg,): scratch."""
+    (at least ``cs.bldg_max_edges + 2``), ``hid``, ``hfr``, ``seen`` (n_bldg,), ``lo`` (6,): scratch
+    (``seen`` is reset here: interval k stamps k)."""
     nseg = Su.shape[0] - 1
+    seen[:] = -1
+    fr, gn, gstart, gids, gtop = cs.bgrid_frame, cs.bgrid_n, cs.bgrid_start, cs.bgrid_ids, cs.bgrid_top
+    box, edges, estart = cs.bldg_box, cs.bldg_edges, cs.bldg_start
     bad = False
     dsum = 0.0
     for k in range(nseg):
         x0 = Su[k, 0]
         y0 = Su[k, 1]
         z0 = Su[k, 2]
-        h, length = seg_buildings(x0, y0, z0, Su[k + 1, 0] - x0, Su[k + 1, 1] - y0, Su[k + 1, 2] - z0, cs, ts, hid, hfr)
+        dx = Su[k + 1, 0] - x0
+        dy = Su[k + 1, 1] - y0
+        dz = Su[k + 1, 2] - z0
+        h, length = seg_buildings(
+            x0, y0, z0, dx, dy, dz, fr, gn, gstart, gids, gtop, box, edges, estart, ts, hid, hfr, seen, k, lo
+        )
         if h:
             bad = True
             dsum += length
@@ -749,7 +848,7 @@ def separation_terms(
 #: The per-thread work arrays of the fleet kernel (:func:`fleet_work`): the arc-length stage's
 #: (:data:`ArcWork`), the interval lengths (n_uav, n - 1), the building stage's scratch and the
 #: clock positions (n_uav, n, 3).
-FleetWork = tuple[ArcWork, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+FleetWork = tuple[ArcWork, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
 @njit(cache=True)
@@ -764,6 +863,8 @@ def fleet_work(cs: CompiledScenario, U: int) -> FleetWork:
         np.empty(cs.bldg_max_edges + 2),
         np.empty(nb, dtype=np.int64),
         np.empty(nb),
+        np.empty(nb, dtype=np.int64),
+        np.empty(6),
         np.empty((U, n, 3)),
     )
 
@@ -794,7 +895,7 @@ def _fleet_one(
     """Every raw quantity of fleet ``p`` (cost.raw_numpy): the stages above, in the reference's order.
     An inactive UAV (``active[p, u]`` False) is sampled but scored nothing (its outputs stay 0)."""
     U = C.shape[1]
-    arcw, seg, ts, hid, hfr, pos = work
+    arcw, seg, ts, hid, hfr, seen, blo, pos = work
     nb = cs.bldg_box.shape[0]
     for u in range(U):
         Su = S[p, u]
@@ -817,7 +918,7 @@ def _fleet_one(
         depth[p, u, CLIMB] = cdepth
         max_climb[p, u] = cmax
         if nb:
-            bbad, bdepth = building_terms(Su, cs, ts, hid, hfr)
+            bbad, bdepth = building_terms(Su, cs, ts, hid, hfr, seen, blo)
             viol[p, u, BUILDING] = bbad
             depth[p, u, BUILDING] = bdepth
         cv, turn_bad, turn_depth, tmax = turn_terms(Su, seg[u], cs, u)
@@ -1090,6 +1191,8 @@ def world_segments(
     ts = np.empty(cs.bldg_max_edges + 2)
     hid = np.empty(nb, dtype=np.int64)
     hfr = np.empty(nb)
+    seen = np.full(nb, -1, dtype=np.int64)
+    lo = np.empty(6)
     for i in range(A.shape[0]):
         x0, y0, z0 = A[i, 0], A[i, 1], A[i, 2]
         dx, dy, dz = B[i, 0] - x0, B[i, 1] - y0, B[i, 2] - z0
@@ -1100,7 +1203,10 @@ def world_segments(
         flags[i, RADAR] = seg_radars(x0, y0, z0, dx, dy, dz, dd, xlo, xhi, ylo, yhi, zlo, cs.radars)[0]
         flags[i, NOFLY] = seg_noflys(x0, y0, z0, dx, dy, dz, xlo, xhi, ylo, yhi, zlo, cs.nofly)[0]
         if nb:
-            flags[i, BUILDING] = seg_buildings(x0, y0, z0, dx, dy, dz, cs, ts, hid, hfr)[0]
+            flags[i, BUILDING] = seg_buildings(
+                x0, y0, z0, dx, dy, dz, cs.bgrid_frame, cs.bgrid_n, cs.bgrid_start, cs.bgrid_ids, cs.bgrid_top,
+                cs.bldg_box, cs.bldg_edges, cs.bldg_start, ts, hid, hfr, seen, i, lo,
+            )[0]  # fmt: skip
         flags[i, OUT_OF_MAP] = (
             box_out(x0, y0, z0, cs.check_box) > 0.0 or box_out(B[i, 0], B[i, 1], B[i, 2], cs.check_box) > 0.0
         )

@@ -31,7 +31,7 @@ AOA's MOA/MOP, SCHO's phases) run to within one iteration of their end.
 Generalisation (``--heldout N``, default 5): RL agents train a second time, with the same budget,
 on procedural scenarios (``randomize=True``) and fly their greedy policy zero-shot on N held-out
 procedural scenarios (reset seeds ``2**31 + i``, outside the 31-bit range training seeds come
-from); metaheuristics, which cannot transfer, search each held-out scenario afresh with the full
+from; of ``--difficulty`` and ``--kind``: mountain, city, suburb or ridge, ``uavplan_env.random_scenario``); metaheuristics, which cannot transfer, search each held-out scenario afresh with the full
 budget. Both report the mean re-scored cost and the feasibility rate there.
 
 Extra columns: ``budget``, ``kind`` (metaheuristic | rl | custom), ``interface``, ``n_uav``,
@@ -124,6 +124,12 @@ def add_arguments(p: Any) -> None:
         choices=("easy", "medium", "hard"),
         default="easy",
         help="difficulty of the procedural scenarios (default easy)",
+    )
+    p.add_argument(
+        "--kind",
+        choices=("mountain", "city", "suburb", "ridge"),
+        default="mountain",
+        help="kind of the procedural scenarios (uavplan_env.random_scenario; default mountain)",
     )
     p.add_argument(
         "--hyperparams",
@@ -263,6 +269,7 @@ def plan(args: Any) -> Plan:
             "scenario": paths.get(sc, sc),
             "heldout": args.heldout,
             "difficulty": args.difficulty,
+            **({"world_kind": args.kind} if args.kind != "mountain" else {}),  # the default keeps stored runs' identity
             "hyperparams": overrides,
             **({"planner": popts} if popts else {}),
         }
@@ -278,6 +285,7 @@ def plan(args: Any) -> Plan:
         "agents": agents,
         "heldout": args.heldout,
         "difficulty": args.difficulty,
+        **({"world_kind": args.kind} if args.kind != "mountain" else {}),
         "hyperparams": overrides,
         "skipped": skipped,
         **({"planner": popts} if popts else {}),
@@ -403,7 +411,8 @@ def execute(spec: RunSpec) -> RunOutcome:
     n_held = int(o.get("heldout", 0))
     if n_held:
         seeds = [HELDOUT_SEED0 + i for i in range(n_held)]
-        kw = {"n_waypoints": int(sc.n_waypoints)}
+        world_kind = o.get("world_kind", "mountain")
+        kw = {"n_waypoints": int(sc.n_waypoints), **({"kind": world_kind} if world_kind != "mountain" else {})}
         if isinstance(agent, SB3Agent):
             fresh = cast(SB3Agent, make_agent(spec.algorithm, budget, hyperparams=hp))  # the same kind as agent
             g = fresh.generalise(env_id, seed, seeds, env_kwargs=kw, difficulty=o.get("difficulty", "easy"))

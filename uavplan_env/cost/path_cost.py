@@ -145,6 +145,7 @@ from uavplan_env.terms import (
 from uavplan_env.world import (
     box_excess,
     building_hits,
+    building_top,
     climb_excess,
     nofly_d2,
     radar_d2,
@@ -271,6 +272,16 @@ class PathCost:
     def terrain_height(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
         """Ground height at ``(x, y)`` (broadcast arrays of any shape), world units."""
         return self.terrain.height(x, y)
+
+    def surface_height(self, x: ArrayLike, y: ArrayLike) -> np.ndarray:
+        """Height of the world's top at ``(x, y)`` (broadcast arrays): ``max(ground, roof)`` where a
+        building stands there (:func:`~uavplan_env.world.building_top`), else the ground."""
+        ground = np.asarray(self.terrain.height(x, y), dtype=np.float64)
+        if not len(self.scenario.buildings):
+            return ground
+        X, Y = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
+        top = building_top(self.compiled, X.ravel(), Y.ravel()).reshape(X.shape)
+        return np.maximum(ground, top)
 
     def _check(self, waypoints: ArrayLike) -> np.ndarray:
         want = (self.n_uav, self.n_waypoints, 3)

@@ -49,12 +49,18 @@ def resolve_scenario(scenario: Any, *, n_waypoints: int | None, n_uav: int | Non
 
 
 def scenario_for_reset(
-    option: Any, randomize: bool, rng: Callable[[], np.random.Generator], difficulty: str, n_waypoints: int, n_uav: int
+    option: Any,
+    randomize: bool,
+    rng: Callable[[], np.random.Generator],
+    difficulty: str,
+    n_waypoints: int,
+    n_uav: int,
+    kind: str = "mountain",
 ) -> Scenario | None:
     """The scenario a ``reset`` switches to, or None to keep the current one.
 
     ``option`` is ``options["scenario"]`` (or None): it wins. Otherwise, when ``randomize``, a
-    procedural scenario is drawn by :func:`uavplan_env.random_scenario` from ``rng()`` (a callable,
+    procedural scenario of ``kind`` is drawn by :func:`uavplan_env.random_scenario` from ``rng()`` (a callable,
     so the generator is only touched when a scenario is drawn).
     """
     if option is not None:
@@ -63,7 +69,7 @@ def scenario_for_reset(
         return None
     import uavplan_env as ue
 
-    drawn = ue.random_scenario(rng(), difficulty=difficulty, n_uav=n_uav, n_waypoints=n_waypoints)
+    drawn = ue.random_scenario(rng(), difficulty=difficulty, n_uav=n_uav, n_waypoints=n_waypoints, kind=kind)
     return resolve_scenario(drawn, n_waypoints=n_waypoints, n_uav=n_uav, what="random scenario")
 
 

@@ -17,6 +17,8 @@ field                default            meaning
                                         later scenario is copied with it, so spaces never change
 ``randomize``        ``False``          draw a procedural scenario at each ``reset``
 ``difficulty``       ``"easy"``         of those scenarios: ``"easy"``, ``"medium"``, ``"hard"``
+``kind``             ``"mountain"``     of those scenarios: ``"mountain"``, ``"city"``, ``"suburb"``,
+                                        ``"ridge"`` (:func:`uavplan_env.random_scenario`)
 ``move_scale``       ``1.5``            sequential envs: largest move per axis in nominal steps
                                         (in (0, 1000]); the one-shot envs accept and ignore it, so one set
                                         of kwargs serves both members of a family
@@ -68,6 +70,7 @@ from uavplan_env.envs.observation import check_layout
 from uavplan_env.envs.rendering import check_render_mode
 from uavplan_env.errors import EnvConfigError, UnknownArgumentError
 from uavplan_env.scenario.fields import N_WAYPOINTS
+from uavplan_env.world.procedural import KINDS
 
 __all__ = [
     "check_flag",
@@ -97,6 +100,7 @@ class EnvConfig:
     n_waypoints: int | None = None
     randomize: bool = False
     difficulty: str = "easy"
+    kind: str = "mountain"
     move_scale: float = 1.5
     terrain_grid: int = 5
     terrain_spacing: float = 0.06
@@ -115,6 +119,8 @@ class EnvConfig:
         set_(self, "randomize", check_flag("randomize", self.randomize))
         if self.difficulty not in DIFFICULTIES:
             raise EnvConfigError(f"difficulty must be one of {DIFFICULTIES}, got {self.difficulty!r}")
+        if self.kind not in KINDS:
+            raise EnvConfigError(f"kind must be one of {KINDS}, got {self.kind!r}")
         set_(self, "move_scale", _move_scale(self.move_scale))
         try:
             check_layout(self.terrain_grid, self.terrain_spacing, self.n_threats)

@@ -99,7 +99,7 @@ class FleetParallelEnv(ParallelEnv):
 
     ```python
     uavplan_env.multi_uav_v0.parallel_env(scenario="paper-three", n_waypoints=None, one_shot=False,
-        randomize=False, difficulty="easy", move_scale=1.5, terrain_grid=5, terrain_spacing=0.06,
+        randomize=False, difficulty="easy", kind="mountain", move_scale=1.5, terrain_grid=5, terrain_spacing=0.06,
         n_threats=3, render_mode=None, info="flat", teammate_radius=None, agent_id=False,
         team_reward=False, fleet_size=None, max_cycles=None)
     ```
@@ -211,7 +211,13 @@ class FleetParallelEnv(ParallelEnv):
             self._np_random, _ = seeding.np_random(seed)
         option = C.check_reset_options(options, RESET_OPTIONS, PROBE_OPTIONS).get("scenario")
         sc = C.scenario_for_reset(
-            option, self.randomize, lambda: self.np_random, self.difficulty, self.n_waypoints, self.n_uav
+            option,
+            self.randomize,
+            lambda: self.np_random,
+            self.difficulty,
+            self.n_waypoints,
+            self.n_uav,
+            self.config.kind,
         )
         if sc is not None:
             self._world.set_scenario(sc)

@@ -196,7 +196,7 @@ class FleetVectorEnv:
                 def rng(g: np.random.Generator = gens[i]) -> np.random.Generator:
                     return g
 
-                sc = C.scenario_for_reset(None, True, rng, cfg.difficulty, self.n_waypoints, self.n_uav)
+                sc = C.scenario_for_reset(None, True, rng, cfg.difficulty, self.n_waypoints, self.n_uav, cfg.kind)
                 w.set_scenario(int(i), sc)
         active = w.sizer.draw([self.copy_generators[i] for i in picked]) if w.sizer.enabled else None
         w.reset(rows, active)

@@ -23,8 +23,9 @@ next 3*(M-1)          offsets of the other UAVs' positions ``(q - p) / span`` [-
                       in agent order (fleet env only)
 ====================  =====================================================  ============
 
-``h`` is the scenario's terrain height, interpolated bilinearly from a raster of exact
-``PathCost.terrain_height`` values computed once per scenario, with square cells of at most
+``h`` is the height of the world's top, ``max(ground, buildings)`` (a roof where a building stands,
+else the ground), interpolated bilinearly from a raster of exact ``PathCost.surface_height``
+values computed once per scenario (without buildings: ``PathCost.terrain_height``), with square cells of at most
 ``span_x / raster_cells`` (1 unit on a 100-unit map) chosen to divide the grid spacing, so one set
 of bilinear weights serves the whole grid: no terrain evaluation per step; on ``paper-single`` the
 interpolation error is below one unit at the steepest peaks and about 0.09 on average
@@ -128,7 +129,8 @@ class ObservationBuilder:
         self.nx = int(n[0])
         gx = np.minimum(np.maximum(self.lo[0] + (np.arange(n[0]) - self.pad) * self.cell, self.lo[0]), self.hi[0])
         gy = np.minimum(np.maximum(self.lo[1] + (np.arange(n[1]) - self.pad) * self.cell, self.lo[1]), self.hi[1])
-        z = np.asarray(cost.terrain_height(gx[None, :], gy[:, None]), dtype=np.float64)  # z[j, i] at (x_i, y_j)
+        # the top of the world: max(ground, roofs) where buildings stand (PathCost.surface_height)
+        z = np.asarray(cost.surface_height(gx[None, :], gy[:, None]), dtype=np.float64)  # z[j, i] at (x_i, y_j)
         self.raster = z.ravel()
         self.max_ij = n - 2
         self._scalar = (float(self.lo[0]), float(self.lo[1]), 1.0 / self.cell, self.pad, int(n[0] - 2), int(n[1] - 2))

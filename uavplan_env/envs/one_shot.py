@@ -66,7 +66,7 @@ class UAVPathOneShotEnv(SingleUAVBase):
 
     ```python
     gym.make("uavplan/UAVPathOneShot-v0", scenario="paper-single", n_waypoints=None,
-             randomize=False, difficulty="easy", terrain_grid=5, terrain_spacing=0.06,
+             randomize=False, difficulty="easy", kind="mountain", terrain_grid=5, terrain_spacing=0.06,
              n_threats=3, render_mode=None, info="flat")
     ```
 

@@ -57,7 +57,7 @@ class SingleUAVBase(gym.Env):
         """The new scenario a reset asks for, or None to keep the current one."""
         option = C.check_reset_options(options, RESET_OPTIONS).get("scenario")
         return C.scenario_for_reset(
-            option, self.randomize, lambda: self.np_random, self.difficulty, self.n_waypoints, 1
+            option, self.randomize, lambda: self.np_random, self.difficulty, self.n_waypoints, 1, self.config.kind
         )
 
     def _render_args(self) -> tuple[np.ndarray, np.ndarray | None]:
@@ -146,7 +146,7 @@ class UAVPathEnv(SingleUAVBase):
 
     ```python
     gym.make("uavplan/UAVPath-v0", scenario="paper-single", n_waypoints=None, randomize=False,
-             difficulty="easy", move_scale=1.5, terrain_grid=5, terrain_spacing=0.06,
+             difficulty="easy", kind="mountain", move_scale=1.5, terrain_grid=5, terrain_spacing=0.06,
              n_threats=3, render_mode=None, info="flat")
     ```
 
@@ -156,8 +156,8 @@ class UAVPathEnv(SingleUAVBase):
     * ``scenario``: a built-in name, a TOML path or a ``Scenario`` with one UAV.
     * ``n_waypoints``: waypoints per path (default: the scenario's); every scenario used later is
       copied with this count, so the spaces never change.
-    * ``randomize``, ``difficulty``: draw a procedural scenario ("easy", "medium", "hard") on each
-      reset, for generalisation studies.
+    * ``randomize``, ``difficulty``, ``kind``: draw a procedural scenario ("easy", "medium", "hard";
+      of kind "mountain", "city", "suburb" or "ridge") on each reset, for generalisation studies.
     * ``move_scale``: the largest move per axis in nominal steps (> 0).
     * ``terrain_grid`` (odd), ``terrain_spacing`` (fraction of the x span), ``n_threats``: the
       observation layout.

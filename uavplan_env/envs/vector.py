@@ -170,7 +170,7 @@ class _UAVVectorBase(VectorEnv):
             for i in rows:
                 i = int(i)
                 sc = C.scenario_for_reset(
-                    scenario_option, True, partial(self._rng, i), self.difficulty, self.n_waypoints, 1
+                    scenario_option, True, partial(self._rng, i), self.difficulty, self.n_waypoints, 1, self.config.kind
                 )
                 assert sc is not None, "randomize=True always gives a scenario"
                 by_row[i] = _Group(self, sc, np.array([i]))

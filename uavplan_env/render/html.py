@@ -79,6 +79,8 @@ def figure(
                 hoverinfo="text",
             )
         )
+    if len(sc.buildings):
+        traces.append(_buildings_mesh(go, sc))
     traces.append(
         go.Scatter3d(
             x=sc.starts[:, 0],
@@ -131,6 +133,33 @@ def figure(
         legend=dict(itemsizing="constant"),
     )
     return fig
+
+
+def _buildings_mesh(go: Any, sc: Scenario) -> Any:
+    """The buildings as one Mesh3d: each wall two triangles from the lowest corner's ground
+    (roof - height) to the roof, each roof the constrained Delaunay triangles of its footprint
+    (shapely; courtyards left open)."""
+    import shapely
+
+    pts: list[tuple[float, float, float]] = []
+    tri: list[tuple[int, int, int]] = []
+    for rings, h, roof in zip(sc.buildings.footprints, sc.buildings.heights, sc.building_roofs, strict=True):
+        base = float(roof - h)
+        for r in rings:
+            for (xa, ya), (xb, yb) in zip(r, np.roll(r, -1, axis=0), strict=True):
+                k = len(pts)
+                pts += [(xa, ya, base), (xb, yb, base), (xb, yb, roof), (xa, ya, roof)]
+                tri += [(k, k + 1, k + 2), (k, k + 2, k + 3)]
+        poly = shapely.Polygon(rings[0], holes=list(rings[1:]) or None)
+        for t in shapely.get_parts(shapely.constrained_delaunay_triangles(poly)):
+            k = len(pts)
+            pts += [(x, y, roof) for x, y in np.asarray(t.exterior.coords)[:3]]
+            tri.append((k, k + 1, k + 2))
+    P, T = np.asarray(pts), np.asarray(tri)
+    return go.Mesh3d(
+        x=P[:, 0], y=P[:, 1], z=P[:, 2], i=T[:, 0], j=T[:, 1], k=T[:, 2],
+        color="#8c8c8c", opacity=0.9, flatshading=True, name="buildings", hoverinfo="name",
+    )  # fmt: skip
 
 
 def save_html(

@@ -117,6 +117,51 @@ def as_fleets(sc: Scenario, paths: PathsLike, smooth: bool | None) -> list[np.nd
     return out
 
 
+def _building_shade(sc: Scenario) -> np.ndarray:
+    """(n, 4) RGBA of each building: grey, darker the taller its roof (relative to the map's z span)."""
+    from matplotlib import colormaps
+
+    z0, z1 = sc.z_range
+    rel = np.clip((sc.building_roofs - z0) / (z1 - z0), 0.0, 1.0)
+    return np.asarray(colormaps["Greys"](0.35 + 0.5 * rel))
+
+
+def _buildings_3d(ax: Any, sc: Scenario) -> None:
+    """The buildings as prisms: walls from the lowest corner's ground (roof - height) to the roof,
+    and the roof (outer rings; a courtyard's walls are drawn, its roof opening is not)."""
+    if not len(sc.buildings):
+        return
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    faces, colours = [], []
+    shade = _building_shade(sc)
+    for rings, h, roof, c in zip(sc.buildings.footprints, sc.buildings.heights, sc.building_roofs, shade, strict=True):
+        base = roof - h
+        for r in rings:
+            nxt = np.roll(r, -1, axis=0)
+            for (xa, ya), (xb, yb) in zip(r, nxt, strict=True):
+                faces.append([(xa, ya, base), (xb, yb, base), (xb, yb, roof), (xa, ya, roof)])
+                colours.append(c * [0.85, 0.85, 0.85, 1.0])
+        faces.append([(x, y, roof) for x, y in rings[0]])
+        colours.append(c)
+    ax.add_collection3d(Poly3DCollection(faces, facecolors=colours, edgecolors="#303030", linewidths=0.2, zorder=4))
+
+
+def _buildings_top(ax: Any, sc: Scenario) -> None:
+    """The footprints, filled grey by roof height (courtyards left open)."""
+    if not len(sc.buildings):
+        return
+    from matplotlib.patches import PathPatch
+    from matplotlib.path import Path as MplPath
+
+    for rings, c in zip(sc.buildings.footprints, _building_shade(sc), strict=True):
+        verts = np.concatenate([np.vstack([r, r[:1]]) for r in rings])
+        codes = np.concatenate(
+            [[MplPath.MOVETO] + [MplPath.LINETO] * (len(r) - 1) + [MplPath.CLOSEPOLY] for r in rings]
+        )
+        ax.add_patch(PathPatch(MplPath(verts, codes), facecolor=c, edgecolor="#202020", linewidth=0.4, zorder=3))
+
+
 class Renderer:
     """A cached figure of one scenario: static background once, paths per frame.
 
@@ -197,6 +242,7 @@ class Renderer:
                 alpha=0.45,
                 linewidth=0,
             )
+        _buildings_3d(ax, sc)
         ax.scatter(*sc.starts.T, color="#2ca02c", s=30, marker="o", depthshade=False, label="start", zorder=9)
         ax.scatter(*sc.goals.T, color="#d62728", s=40, marker="*", depthshade=False, label="goal", zorder=9)
         ax.set_xlim(*sc.x_range)
@@ -230,6 +276,7 @@ class Renderer:
             ax.add_patch(Circle((x, y), r, fill=False, edgecolor="#d62728", linestyle="--", linewidth=1.0))
         for x, y, r, _ in sc.nofly:
             ax.add_patch(Circle((x, y), r, facecolor="#404040", alpha=0.7, edgecolor="k"))
+        _buildings_top(ax, sc)
         ax.scatter(sc.starts[:, 0], sc.starts[:, 1], color="#2ca02c", s=30, zorder=5, label="start", clip_on=False)
         ax.scatter(
             sc.goals[:, 0], sc.goals[:, 1], color="#d62728", marker="*", s=60, zorder=5, label="goal", clip_on=False

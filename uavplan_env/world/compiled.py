@@ -66,11 +66,13 @@ class CompiledScenario(NamedTuple):
     bldg_box: np.ndarray  # (n_bldg, 5) xlo, xhi, ylo, yhi of the footprint, roof z
     bldg_max_edges: int  # the most edges of one building
     # the uniform grid of building ids over the buildings' union box (building_grid)
-    bgrid_frame: np.ndarray  # (6,) xlo, xhi, ylo, yhi of the union box, nx / width, ny / height
+    bgrid_frame: (
+        np.ndarray
+    )  # (8,) xlo, xhi, ylo, yhi of the union box, nx / width, ny / height, highest roof, max |x|, |y| of it
+    bgrid_top: np.ndarray  # (nx * ny,) the highest roof listed in each cell (-inf in an empty cell)
     bgrid_n: np.ndarray  # (2,) int64 nx, ny
     bgrid_start: np.ndarray  # (nx * ny + 1,) int64: cell (i, j)'s ids are bgrid_ids[start[j*nx+i]:start[j*nx+i+1]]
     bgrid_ids: np.ndarray  # (n_refs,) int64 building ids, ascending within a cell
-    bldg_cell0: np.ndarray  # (n_bldg, 2) int64: the first cell (i, j) of each footprint's box
     terrain_constants: np.ndarray  # (7,) a..g
     peaks: np.ndarray  # (n_peak, 5) x, y, h, xs, ys
     combine_max: bool  # terrain: max(baseline, peaks) (else sum)
@@ -111,7 +113,7 @@ def building_grid(box: np.ndarray, cells: int | None = None) -> dict[str, Any]:
     """The uniform grid of building ids over the union of the footprints' boxes ``box`` (n, 5):
     ``cells`` per axis (None: ``ceil(2 sqrt(n))``, at most ``BUILDING_GRID_MAX``, about one building
     per cell for a city), each building listed in every cell its box touches. A segment then tests
-    only the buildings of the cells its own box touches (``_kernels.building_terms``)."""
+    only the buildings of the cells it passes through (``_kernels.seg_buildings``)."""
     n = box.shape[0]
     if cells is None:
         cells = min(max(int(math.ceil(2.0 * math.sqrt(n))), 1), BUILDING_GRID_MAX)
@@ -136,12 +138,15 @@ def building_grid(box: np.ndarray, cells: int | None = None) -> dict[str, Any]:
     ref = np.array(refs, dtype=np.int64).reshape(-1, 2)
     ref = ref[np.lexsort((ref[:, 1], ref[:, 0]))]
     start = np.searchsorted(ref[:, 0], np.arange(cells * cells + 1)).astype(np.int64)
+    top = np.full(cells * cells, -np.inf)
+    np.maximum.at(top, ref[:, 0], box[ref[:, 1], 4])
+    high = float(box[:, 4].max()) if n else -np.inf
     return dict(
-        bgrid_frame=_ro([xlo, xhi, ylo, yhi, sx, sy]),
+        bgrid_frame=_ro([xlo, xhi, ylo, yhi, sx, sy, high, max(abs(xlo), abs(xhi), abs(ylo), abs(yhi))]),
+        bgrid_top=_ro(top),
         bgrid_n=_ro([cells, cells], np.int64),
         bgrid_start=_ro(start, np.int64),
         bgrid_ids=_ro(ref[:, 1], np.int64),
-        bldg_cell0=_ro(np.stack([i0, j0], axis=1).reshape(n, 2), np.int64),
     )
 
 

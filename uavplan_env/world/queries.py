@@ -65,6 +65,7 @@ __all__ = [
     "World",
     "box_excess",
     "building_hits",
+    "building_top",
     "climb_excess",
     "nofly_d2",
     "radar_d2",
@@ -234,6 +235,34 @@ def building_hits(cs: CompiledScenario, p0: np.ndarray, d: np.ndarray) -> tuple[
         # summed per segment in building order (pairs are sorted by segment, then building), as the kernel
         inside += np.bincount(s, weights=np.where(h, frac, 0.0), minlength=N)
     return hit, inside * np.linalg.norm(d, axis=-1)
+
+
+def building_top(cs: CompiledScenario, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """(N,) the highest roof of the buildings whose footprint holds each point (x, y) (N,) by the
+    even-odd rule (-inf where none does): with the ground, the surface a UAV sees from above."""
+    N = x.shape[0]
+    top = np.full(N, -np.inf)
+    bb = cs.bldg_box
+    if not bb.shape[0] or not N:
+        return top
+    step = max(1, _PAIR_BLOCK // (8 * bb.shape[0]))
+    k = cs.bldg_max_edges
+    for a in range(0, N, step):
+        xs, ys = x[a : a + step], y[a : a + step]
+        i, b = np.nonzero(
+            (bb[:, 0] <= xs[:, None])
+            & (xs[:, None] <= bb[:, 1])
+            & (bb[:, 2] <= ys[:, None])
+            & (ys[:, None] <= bb[:, 3])
+        )
+        if not i.size:
+            continue
+        rows = cs.bldg_start[b][:, None] + np.arange(k)
+        valid = (np.arange(k) < (cs.bldg_start[b + 1] - cs.bldg_start[b])[:, None])[..., None]
+        E = np.where(valid, cs.bldg_edges[np.minimum(rows, len(cs.bldg_edges) - 1)], np.nan)
+        inside = inside_rings(xs[i], ys[i], E)
+        np.maximum.at(top, a + i[inside], bb[b[inside], 4])
+    return top
 
 
 def uav_limit(values: np.ndarray, uav: int | None) -> np.ndarray:
