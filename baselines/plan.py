@@ -2,6 +2,8 @@
 
     uavplan plan --scenario paper-single --algorithm sdscho --seed 0 --pop-size 30 --iterations 300 --out out/demo
     uavplan plan --scenario paper-single --algorithm rrtstar --time-limit 2 --objective length --out out/rrt
+    uavplan plan --scenario paper-single --algorithm rrtstar+cmaes --time-limit 1 --max-evals 9000 --out out/hyb
+    uavplan plan --init-from out/rrt --algorithm cmaes --max-evals 9000 --out out/refined
 
 ``--algorithm`` is an optimizer (``optimizers.available()``), ``straight``, or a classical planner
 (:mod:`baselines.planners`: rrtstar, informed-rrtstar, bitstar, prmstar, astar; extra ``ompl``)
@@ -17,6 +19,14 @@ is scored) and exits with status 3 (``NOT_FOUND``); otherwise ``found`` is true 
 Every numba kernel the run calls is compiled (first run on a machine) or loaded from numba's disk
 cache before the clock starts (:func:`uavplan_env.warmup.warm_up`); ``uavplan`` prints one line
 on stderr when it compiles, with the time it took.
+
+A hybrid ``PLANNER+OPTIMIZER`` (``rrtstar+cmaes``, ``bitstar+cmaes``, ``astar+cmaes``, any pair;
+:mod:`baselines.planners.hybrid`) plans for ``--time-limit`` s per UAV, fits and encodes the
+polyline, and refines it with the optimizer for ``--max-evals`` evaluations (default pop-size x
+iterations); ``result.json`` charges both: ``budget.planner_seconds`` (wall time) and
+``evaluations`` (the optimizer's), plus ``start`` (the encoded fit's cost) and ``polyline``.
+``--init-from RESULT_DIR`` refines an earlier result: its ``waypoints`` are the optimizer's start
+(``x0``; CMA-ES with the hybrid's local defaults, sigma0 0.05 and no restarts).
 
 Before planning it prints the cost terms of the straight start-goal path and a few hand-made
 detours (the calibration of errata E6). ``--algorithm straight`` skips the optimizer and reports
@@ -57,7 +67,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="plan one scenario with one optimizer or classical planner; write result.json and PNGs",
         description=describe(__doc__),
     )
-    p.add_argument("--scenario", default="paper-single", help="built-in name or TOML path (default paper-single)")
+    p.add_argument(
+        "--scenario",
+        default=None,
+        help="built-in name or TOML path (default paper-single; with --init-from the result's scenario)",
+    )
     from baselines.planners import PLANNERS
     from optimizers import available
     from optimizers.registry import OPTIONAL
@@ -66,7 +80,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--algorithm",
         default="sdscho",
         help=f"an optimizer ({', '.join(n for n in available() if n not in OPTIONAL)}; {', '.join(OPTIONAL)} with their extras), a classical "
-        f"planner ({', '.join(PLANNERS)}; extra ompl) or 'straight' (default sdscho)",
+        f"planner ({', '.join(PLANNERS)}; extra ompl), a hybrid PLANNER+OPTIMIZER (e.g. rrtstar+cmaes) or 'straight' "
+        "(default sdscho)",
+    )
+    p.add_argument(
+        "--init-from",
+        default=None,
+        metavar="RESULT_DIR",
+        help="start the optimizer from the waypoints of an earlier result (RESULT_DIR/result.json)",
     )
     p.add_argument("--seed", type=nonnegative_int, default=0, help="random seed, an integer >= 0 (default 0)")
     p.add_argument("--pop-size", type=bounded_int("pop_size"), default=30, help="population size (default 30)")
@@ -274,6 +295,9 @@ def _prepare(args):
     problem = out_dir_problem(args.out)
     if problem:
         raise _usage(f"argument --out: {problem}")
+    start = _init_from(args)
+    if args.scenario is None:
+        args.scenario = "paper-single" if start is None else start.get("scenario_source", start["scenario"])
     try:
         sc = ue.load_scenario(args.scenario)
     except ue.ScenarioError as exc:
@@ -284,8 +308,33 @@ def _prepare(args):
         raise _usage(f"argument --encoding: got {args.encoding!r}; allowed: {' | '.join(ENCODINGS)}")
     prob = ue.PlanningProblem(sc, encoding=args.encoding)
     from baselines import planners
+    from baselines.planners import hybrid
 
-    if planners.is_planner(args.algorithm):
+    if (planners.is_planner(args.algorithm) or hybrid.is_hybrid(args.algorithm)) and start is not None:
+        raise _usage(
+            f"argument --init-from: refines with an optimizer; allowed --algorithm: {', '.join(_optimizer_names())}"
+        )
+    if hybrid.is_hybrid(args.algorithm):
+        try:
+            planner_name, optimizer_name = hybrid.check_hybrid(args.algorithm)
+        except ValueError as exc:
+            raise _usage(f"argument --{exc}") from None
+        try:
+            planners.PlannerSettings(
+                time_limit=args.time_limit,
+                resolution=args.resolution,
+                objective=args.objective,
+                margin=args.margin,
+                seed=args.seed,
+            )
+        except ValueError as exc:
+            raise _usage(f"argument --{str(exc).split(':')[0].replace('_', '-')}: {exc}") from None
+        if planner_name == "prmstar" and args.objective != "length":
+            from baselines.planners.sampling import PRM_OBJECTIVE_ERROR
+
+            raise _usage(f"argument --{PRM_OBJECTIVE_ERROR}")
+        _check_optimizer(args, prob, optimizer_name, hybrid.refine_params(optimizer_name))
+    elif planners.is_planner(args.algorithm):
         if args.algorithm not in planners.available():
             raise _usage(
                 f"argument --algorithm: {args.algorithm} needs {planners.PLANNERS[args.algorithm]}; allowed: "
@@ -325,20 +374,18 @@ def _prepare(args):
         if args.algorithm not in optimizers.available():
             raise _usage(
                 f"argument --algorithm: {args.algorithm!r} is unknown; allowed: "
-                f"{', '.join(optimizers.available())}, straight, {', '.join(planners.PLANNERS)}"
+                f"{', '.join(optimizers.available())}, straight, {', '.join(planners.PLANNERS)}, PLANNER+OPTIMIZER"
             )
-        try:  # the optimizer checks its own settings (population, budget, seed) without evaluating anything
-            optimizers.create(
-                args.algorithm,
-                prob.lower,
-                prob.upper,
-                pop_size=args.pop_size,
-                max_iter=args.iterations,
-                seed=args.seed,
-                max_evals=args.max_evals,
-            )
-        except (TypeError, ValueError) as exc:
-            raise _usage(f"--algorithm {args.algorithm}: {exc}") from None
+        if start is None:
+            _check_optimizer(args, prob, args.algorithm, {}, max_iter=args.iterations)
+        else:
+            _check_optimizer(args, prob, args.algorithm, hybrid.refine_params(args.algorithm))
+    elif start is not None:
+        raise _usage(
+            f"argument --init-from: refines with an optimizer; allowed --algorithm: {', '.join(_optimizer_names())}"
+        )
+    if start is not None:
+        args.start_waypoints = _start_waypoints(args, start, sc)
     return sc, prob
 
 
@@ -347,10 +394,12 @@ def _warm_up(args, sc, problem) -> None:
     the cost's and, for a planner, the World's (:func:`uavplan_env.warmup.warm_up`), and an
     optimizer's own (a few iterations of it on a sphere function of the same bounds)."""
     from baselines import planners
+    from baselines.planners import hybrid
     from uavplan_env.warmup import compile_notice, warm_up
 
+    parts = hybrid.split_hybrid(args.algorithm)  # a hybrid warms its planner's World and its optimizer
     with compile_notice(enabled=not args.quiet):
-        warm_up(sc, world=planners.is_planner(args.algorithm))
+        warm_up(sc, world=planners.is_planner(args.algorithm) or parts is not None)
         if args.algorithm == "straight" or planners.is_planner(args.algorithm):
             return
         import optimizers
@@ -359,11 +408,72 @@ def _warm_up(args, sc, problem) -> None:
             lambda X: (X * X).sum(axis=1),
             problem.lower,
             problem.upper,
-            algorithm=args.algorithm,
+            algorithm=args.algorithm if parts is None else parts[1],
             pop_size=args.pop_size,
             max_iter=min(args.iterations, 10),
             seed=0,
         )
+
+
+def _optimizer_names() -> list[str]:
+    import optimizers
+
+    return optimizers.available()
+
+
+def _check_optimizer(args, prob, name: str, params: dict, max_iter: int | None = None) -> None:
+    """The optimizer checks its own settings (population, budget, seed) without evaluating anything."""
+    import optimizers
+
+    try:
+        optimizers.create(
+            name,
+            prob.lower,
+            prob.upper,
+            pop_size=args.pop_size,
+            max_iter=max_iter,
+            seed=args.seed,
+            max_evals=args.max_evals,
+            **params,
+        )
+    except (TypeError, ValueError) as exc:
+        raise _usage(f"--algorithm {args.algorithm}: {exc}") from None
+
+
+def _init_from(args) -> dict | None:
+    """The earlier result named by ``--init-from`` (its parsed result.json), None without; one line on a mistake."""
+    if getattr(args, "init_from", None) is None:
+        return None
+    path = Path(args.init_from)
+    path = path / "result.json" if path.is_dir() else path
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise _usage(
+            f"argument --init-from: no result.json at {path}; allowed: the --out directory of a plan run"
+        ) from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise _usage(f"argument --init-from: cannot read {path} ({type(exc).__name__}: {exc})") from None
+    if not isinstance(data, dict) or not isinstance(data.get("scenario"), str) or "waypoints" not in data:
+        raise _usage(f"argument --init-from: {path} is not a plan result (needs 'scenario' and 'waypoints')")
+    return data
+
+
+def _start_waypoints(args, start: dict, sc) -> np.ndarray:
+    """(n_uav, n_waypoints, 3) the earlier result's waypoints, checked against the scenario."""
+    if start["scenario"] != sc.name:
+        raise _usage(
+            f"argument --init-from: the result is of scenario {start['scenario']!r}, not {sc.name!r}; "
+            f"allowed: --scenario {start['scenario']} (or leave --scenario out)"
+        )
+    try:
+        W = np.asarray(start["waypoints"], dtype=float)
+    except (TypeError, ValueError):
+        W = np.zeros(0)
+    shape = (sc.n_uav, sc.n_waypoints, 3)
+    if W.shape != shape or not np.all(np.isfinite(W)):
+        raise _usage(f"argument --init-from: waypoints of shape {W.shape}; allowed: finite, shape {shape}")
+    return W
 
 
 def run(args) -> int:
@@ -391,11 +501,15 @@ def run(args) -> int:
     sys.stdout.flush()  # the tables before the progress lines on stderr, also when both go to one pipe
 
     from baselines import planners
+    from baselines.planners import hybrid
 
     history: list[float] = []
     planned = None
+    hyb = None  # a hybrid's or a refinement's record: planner seconds, start cost, optimizer settings
     t0 = time.perf_counter()
-    if args.algorithm == "straight":
+    if hybrid.is_hybrid(args.algorithm) or getattr(args, "start_waypoints", None) is not None:
+        W, nfev, nit, planned, hyb, history = _refine(args, sc, problem, say)
+    elif args.algorithm == "straight":
         W = refs["straight"]
         nfev, nit = 1, 0
     elif planners.is_planner(args.algorithm):
@@ -448,11 +562,13 @@ def run(args) -> int:
             history = [float(v) for v in res.history]
     seconds = time.perf_counter() - t0
 
-    final = problem.cost(W[None]) if planned is None else planned.cost  # a planner: its polyline, as flown
-    found = planned is None or all(planned.found)  # False: a planner found no path for some UAV
+    # a planner: its polyline, as flown; a hybrid: the refined waypoints
+    final = problem.cost(W[None]) if planned is None or hyb is not None else planned.cost
+    found = planned is None or hyb is not None or all(planned.found)  # False: a planner found no path for some UAV
     shown = args.algorithm if found else f"{args.algorithm} (none found: straight)"
     result = {
         "scenario": sc.name,
+        "scenario_source": str(args.scenario),  # the built-in name or TOML path (what --init-from reloads)
         **scenario_frame(sc),
         "algorithm": args.algorithm,
         "encoding": args.encoding,
@@ -467,8 +583,10 @@ def run(args) -> int:
                 "max_evals": args.max_evals,
                 "evaluations_used": nfev,
             }
-            if planned is None
+            if planned is None and hyb is None
             else {"time_limit": args.time_limit, "evaluations_used": nfev}
+            if hyb is None
+            else hyb["budget"]
         ),
         "seconds": round(seconds, 3),
         "total_cost": float(final.total[0]),
@@ -502,6 +620,8 @@ def run(args) -> int:
             for i, k in enumerate(refs)
         ],
     }
+    if hyb is not None:
+        result["hybrid"] = {k: v for k, v in hyb.items() if k != "budget"}
     if planned is not None:
         fit = planned.fit_cost
         result["polyline"] = [V.tolist() for V in planned.polylines]
@@ -510,6 +630,7 @@ def run(args) -> int:
             "feasible": bool(fit.feasible[0]),
             "reason": str(fit.reason[0]),
             **{k: float(fit.terms[k][0]) for k in TERMS},
+            **planned.fit_info,
         }
         result["planner"] = {
             "time_limit": args.time_limit,
@@ -522,7 +643,10 @@ def run(args) -> int:
         }
     # strict penalty mode gives inf: written as null, keeping result.json valid JSON
     (out / "result.json").write_text(json.dumps(_finite(result), indent=2, allow_nan=False) + "\n")
-    title, paths, labels, gif_title = picture_contents(args.algorithm, sc, refs["straight"], W, final, planned)
+    # a hybrid draws its refined waypoints (the polyline is only its start)
+    title, paths, labels, gif_title = picture_contents(
+        args.algorithm, sc, refs["straight"], W, final, planned if hyb is None else None
+    )
     written = [out / "result.json"]
     if not args.no_pictures:
         render.save_png(sc, out / "path.png", paths, labels=labels, title=title)
@@ -536,12 +660,21 @@ def run(args) -> int:
 
         written.append(save_html(sc, out / "plan.html", paths, labels=labels, title=title))
 
-    if planned is None:
+    if hyb is not None:
+        b = hyb["budget"]
+        say(
+            f"{args.algorithm}: {b.get('planner_seconds', 0.0):.2f} s of planning, {nfev} evaluations of "
+            f"refinement ({b['optimizer_seconds']:.2f} s); start {hyb['start']['total_cost']:.1f} -> "
+            f"{final.total[0]:.1f}"
+        )
+    elif planned is None:
         say(f"{args.algorithm}: {nit} iterations, {nfev} evaluations, {seconds:.2f} s")
     else:
         say(f"{args.algorithm}: {planned.seconds:.2f} s of planning; found {sum(planned.found)}/{sc.n_uav} UAV paths")
     rows = [("straight", ref_res, 0), (shown, final, 0)] if args.algorithm != "straight" else [("straight", final, 0)]
-    if planned is not None:
+    if hyb is not None and planned is not None:  # a hybrid: the planner's polyline, then the refined path
+        rows.insert(1, (f"{hyb['planner']} polyline", planned.cost, 0))
+    elif planned is not None:
         rows.append((f"{args.algorithm} waypoint fit", planned.fit_cost, 0))
     say(_table(rows, sc.weights))
     if sc.n_uav > 1:
@@ -564,3 +697,82 @@ def run(args) -> int:
         )
         return NOT_FOUND
     return 0
+
+
+def _refine(args, sc, problem, say):
+    """A hybrid (plan, fit, encode, refine) or ``--init-from`` (refine the earlier result's waypoints):
+    -> (waypoints, nfev, nit, the planner's PlanResult or None, the record for result.json, history)."""
+    from baselines.planners import hybrid
+    from baselines.progress import progress_bar
+
+    max_evals = args.max_evals if args.max_evals is not None else args.pop_size * args.iterations
+    planned = None
+    record: dict = {}
+    if hybrid.is_hybrid(args.algorithm):
+        from baselines import planners
+
+        planner_name, optimizer_name = hybrid.check_hybrid(args.algorithm)
+        say(
+            f"{args.algorithm}: {planner_name} plans {sc.n_uav} UAV(s) for {args.time_limit:g} s each "
+            f"(objective {args.objective}), then {optimizer_name} refines for {max_evals} evaluations"
+        )
+        planned = planners.plan(
+            planner_name,
+            sc,
+            time_limit=args.time_limit,
+            resolution=args.resolution,
+            objective=args.objective,
+            margin=args.margin,
+            seed=args.seed,
+        )
+        W0 = planned.waypoints
+        record = {"planner": planner_name, "objective": args.objective, "planner_feasible": planned.feasible}
+    else:
+        optimizer_name = args.algorithm
+        W0 = args.start_waypoints
+        record = {"init_from": str(args.init_from)}
+    x0 = hybrid.start_vector(problem, W0)
+    start_cost = problem.cost(problem.decode(x0))
+    params = hybrid.refine_params(optimizer_name)
+    bar = progress_bar(
+        max_evals, f"{optimizer_name} refining on {sc.name}", unit="ev", enabled=not (args.no_progress or args.quiet)
+    )
+    history: list[float] = []
+
+    def callback(opt):
+        history.append(float(opt.best_f))
+        bar.update(opt.nfev - bar.n)
+        bar.set_postfix(best=f"{opt.best_f:.1f}")
+
+    try:
+        res = hybrid.refine(
+            problem,
+            x0,
+            optimizer_name,
+            seed=args.seed,
+            max_evals=max_evals,
+            pop_size=args.pop_size,
+            callback=callback,
+            params=params,
+        )
+    finally:
+        bar.close()
+    record.update(
+        {
+            "optimizer": optimizer_name,
+            "params": params,
+            "start": {
+                "total_cost": float(start_cost.total[0]),
+                "feasible": bool(start_cost.feasible[0]),
+                "reason": str(start_cost.reason[0]),
+            },
+            "budget": {
+                **({"time_limit": args.time_limit, "planner_seconds": round(planned.seconds, 3)} if planned else {}),
+                "pop_size": args.pop_size,
+                "max_evals": max_evals,
+                "evaluations_used": int(res.nfev),
+                "optimizer_seconds": round(float(res.seconds), 3),
+            },
+        }
+    )
+    return problem.decode(res.x)[0], int(res.nfev), int(res.nit), planned, record, [float(v) for v in res.history]

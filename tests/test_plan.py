@@ -22,12 +22,14 @@ def _args(tmp_path, *extra):
 def test_parser_defaults(tmp_path):
     args = _args(tmp_path)
     assert args.func is plan.run
-    assert (args.scenario, args.algorithm, args.seed, args.pop_size, args.iterations) == (
-        "paper-single",
+    # --scenario None: paper-single, or with --init-from the earlier result's scenario (resolved in run)
+    assert (args.scenario, args.algorithm, args.seed, args.pop_size, args.iterations, args.init_from) == (
+        None,
         "sdscho",
         0,
         30,
         300,
+        None,
     )
 
 

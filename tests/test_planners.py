@@ -308,12 +308,24 @@ def test_gap_to_best_known(tmp_path, monkeypatch):
 def test_stored_best_known_paths_rescore_to_their_cost():
     import json
 
-    from baselines.planners.best_known import BEST_KNOWN_DIR
+    from baselines.planners.best_known import BEST_KNOWN_DIR, rescore
 
     files = sorted(BEST_KNOWN_DIR.glob("*.json"))
     for f in files:
         e = json.loads(f.read_text())
-        res = ue.PathCost(e["scenario"]).score_polylines([np.array(V) for V in e["polyline"]])
+        res = rescore(e)  # a polyline (planner records) or waypoints (optimizer and hybrid records)
         assert res.feasible[0], f.name
         np.testing.assert_allclose(res.total[0], e["total_cost"], rtol=1e-9, err_msg=f.name)
-        assert e["command"].startswith(".venv/bin/python scripts/best_known.py")
+        # the command that finds it: a uavplan plan line (records), or the script's line (older planner entries)
+        assert e["command"].startswith(("uavplan plan ", ".venv/bin/python scripts/best_known.py")), f.name
+    table = (BEST_KNOWN_DIR / "README.md").read_text()
+    for f in files:
+        assert f"| {f.stem} |" in table, f.stem
+
+
+def test_best_known_loader_without_a_record(tmp_path, monkeypatch):
+    from baselines.planners import best_known
+
+    monkeypatch.setattr(best_known, "BEST_KNOWN_DIR", tmp_path)
+    assert best_known.load_entry("no-such-scenario") is None and best_known.records() == []
+    assert "| scenario | cost |" in best_known.write_table().read_text()

@@ -20,6 +20,10 @@ its polyline (``best``, ``feasible``, terms: :meth:`uavplan_env.PathCost.score_p
 ``x`` is the fit of the polyline to the scenario's waypoints in the sweep's encoding, and
 ``fit_total`` / ``fit_feasible`` are that decision vector's own cost and verdict (what the path
 pictures draw). ``evaluations`` is 0 for a planner: its budget is wall time (``seconds``).
+
+Hybrids ``PLANNER+OPTIMIZER`` (:mod:`baselines.planners.hybrid`) plan with the planner settings,
+then refine the fit for ``pop_size x iterations`` evaluations: ``evaluations`` are the
+optimizer's, ``planner_seconds`` the planner's wall time, ``seconds`` the two together.
 """
 
 from __future__ import annotations
@@ -45,7 +49,9 @@ from uavplan_env.terms import TERMS
 
 TERM_COLUMNS = list(TERMS)
 EXTRA_COLUMNS = (
-    ["n_uav", "feasible", "reason", "per_uav", "fleet_average"] + TERM_COLUMNS + ["fit_total", "fit_feasible"]
+    ["n_uav", "feasible", "reason", "per_uav", "fleet_average"]
+    + TERM_COLUMNS
+    + ["fit_total", "fit_feasible", "planner_seconds"]
 )
 
 __all__ = ["EXTRA_COLUMNS", "PlanningBench", "add_arguments", "parse_scenarios", "plan", "execute", "outcome_extras"]
@@ -92,12 +98,19 @@ def split_algorithms(text: str | None) -> tuple[list[str], list[str]]:
 
     if text is None:
         return parse_algorithms(None), []
+    from baselines.planners.hybrid import check_hybrid, is_hybrid
+
     names = [k.strip().lower() for k in text.split(",") if k.strip()]
     if not names:
         raise BenchError(f"--algorithms is empty (got {text!r}); allowed: a comma list of optimizers and planners")
-    planner_names = [n for n in names if planners.is_planner(n)]
+    planner_names = [n for n in names if planners.is_planner(n) or is_hybrid(n)]
     for n in planner_names:
-        if n not in planners.available():
+        if is_hybrid(n):
+            try:
+                check_hybrid(n)
+            except ValueError as exc:
+                raise BenchError(f"--algorithms: {str(exc).removeprefix('algorithm: ')}") from None
+        elif n not in planners.available():
             raise BenchError(f"--algorithms: planner {n!r} needs {planners.PLANNERS[n]}: pip install 'uavplan[ompl]'")
     others = [n for n in names if n not in planner_names]
     opt = parse_algorithms(",".join(others)) if others else []
@@ -125,7 +138,7 @@ def planner_options(args: Any, planner_names: list[str], scenarios: list[str]) -
         PlannerSettings(**opts, seed=0)
     except ValueError as exc:
         raise BenchError(f"--{str(exc).split(':')[0].replace('_', '-')}: {exc}") from None
-    if "prmstar" in planner_names and args.objective != "length":
+    if any(n.split("+")[0] == "prmstar" for n in planner_names) and args.objective != "length":
         from baselines.planners.sampling import PRM_OBJECTIVE_ERROR
 
         raise BenchError(f"--{PRM_OBJECTIVE_ERROR}")
@@ -172,7 +185,7 @@ def plan(args: Any, name: str, module: str, default: list[str]) -> Plan:
     per_algorithm: dict[str, dict[str, Any]] = {a: {"params": p} for a, p in params.items()}
     popts = planner_options(args, planner_names, [paths.get(s, s) for s in scenarios]) if planner_names else {}
     for a in planner_names:
-        per_algorithm[a] = {"planner": popts}
+        per_algorithm[a] = {"planner": popts, **({"hybrid": True} if "+" in a else {})}
     from baselines.bench.flight import FLY_COLUMNS, fly_options
 
     fly = fly_options(args)
@@ -213,13 +226,15 @@ def outcome_extras(problem: Any, x: np.ndarray) -> dict[str, Any]:
     }
     for t in TERM_COLUMNS:
         extra[t] = float(res.terms[t][0]) if t in res.terms else ""
-    extra["fit_total"], extra["fit_feasible"] = "", ""
+    extra["fit_total"], extra["fit_feasible"], extra["planner_seconds"] = "", "", ""
     return extra
 
 
 def execute(spec: RunSpec) -> Any:
     """One run on one scenario (in a worker)."""
     problem = scenario_task(spec.options.get("scenario", spec.task), spec.options.get("encoding", DEFAULT_ENCODING))
+    if spec.options.get("hybrid"):
+        return execute_hybrid(spec, problem)
     if "planner" in spec.options:
         return execute_planner(spec, problem)
     opt = make_optimizer(spec, problem.lower, problem.upper)
@@ -254,6 +269,7 @@ def execute_planner(spec: RunSpec, problem: Any) -> Any:
         **{t: float(c.terms[t][0]) for t in TERM_COLUMNS},
         "fit_total": float(fit.total[0]),
         "fit_feasible": bool(fit.feasible[0]),
+        "planner_seconds": res.seconds,
     }
     if "fly" in spec.options:  # the polyline, as it was scored
         from baselines.bench.flight import fly_extras
@@ -266,6 +282,49 @@ def execute_planner(spec: RunSpec, problem: Any) -> Any:
         seconds=res.seconds,
         curve=np.array([float(c.total[0])]),
         x=x,
+        extra=extra,
+    )
+
+
+def execute_hybrid(spec: RunSpec, problem: Any) -> Any:
+    """One hybrid's run (:mod:`baselines.planners.hybrid`): the planner for ``--time-limit`` s per
+    UAV, then the optimizer for the sweep's budget (``pop_size x iterations`` evaluations) from the
+    planner's fit. ``evaluations`` are the optimizer's, ``planner_seconds`` the planner's wall time,
+    ``seconds`` both; ``fit_total`` / ``fit_feasible`` are the start's."""
+    from baselines.bench.spec import RunOutcome
+    from baselines.planners.hybrid import plan_hybrid
+
+    o = spec.options
+    budget = int(o["pop_size"]) * int(o["iterations"])
+    r = plan_hybrid(
+        spec.algorithm,
+        problem,
+        seed=int(spec.seed % (2**31 - 1)),
+        max_evals=budget,
+        pop_size=int(o["pop_size"]),
+        **o["planner"],
+    )
+    extra = outcome_extras(problem, r.x)
+    start = problem.evaluate(r.start[None])
+    extra.update(
+        {
+            "fit_total": float(start.total[0]),
+            "fit_feasible": bool(start.feasible[0]),
+            "planner_seconds": r.planner_seconds,
+        }
+    )
+    if "fly" in o:  # the refined waypoints, as they were scored
+        from baselines.bench.flight import fly_extras
+
+        extra.update(fly_extras(problem.scenario, o["fly"], waypoints=r.waypoints))
+    curve = np.asarray(r.refined.history, dtype=float)
+    return RunOutcome(
+        best=float(r.refined.fun),
+        evaluations=r.evaluations,
+        iterations=int(r.refined.nit),
+        seconds=r.planner_seconds + r.optimizer_seconds,
+        curve=curve if curve.size else np.array([float(r.refined.fun)]),
+        x=r.x,
         extra=extra,
     )
 

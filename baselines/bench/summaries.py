@@ -229,16 +229,26 @@ def _gap_block(task: str, algs: list[str], by: dict[Any, list[dict[str, str]]]) 
     if f_best is None:
         return ""
     body = []
+    below = []
     for a in algs:
         rs = by.get((task, a), [])
         if rs:
             v = column(rs, "best")
             med = float(np.median(v))
             body.append([a, fmt(float(v.min()) - f_best), fmt(med - f_best), f"{100 * (med - f_best) / f_best:.1f}%"])
+            if float(v.min()) < f_best:
+                below.append(a)
+    note = (
+        f"\n\nBelow the record: {', '.join(below)} (a record is a feasible path; scripts/best_known.py "
+        "re-scores and stores one).\n"
+        if below
+        else ""
+    )
     return (
         f"\nGap to the best-known cost f_best = {fmt(f_best)} (docs/data/best-known/{task}.json, with its "
         "command): f - f_best of the best and the median run, and the median's gap relative to f_best.\n\n"
         + md_table(["algorithm", "best - f_best", "median - f_best", "median gap"], body)
+        + note
     )
 
 

@@ -16,6 +16,8 @@ same instance, counted by the env wrappers of :mod:`baselines.rl.ledger` (never 
   per UAV (``--objective``, ``--resolution``, ``--margin`` as for ``uavplan plan``); it plans with
   the world's validity queries, spends one evaluation on its polyline's waypoint fit and flies it
   (``polyline_cost`` / ``polyline_feasible``: the polyline's own score);
+* a hybrid ``PLANNER+OPTIMIZER`` (``rrtstar+cmaes``, :mod:`baselines.planners.hybrid`): the
+  planner's wall time (``planner_seconds``), then the whole evaluation budget refining its fit
 * your own agent: ``--agents my_module:MyAgent`` (see ``baselines.rl.agents`` for the protocol).
 
 Every agent finally flies its best path in the sequential env; ``flown_return`` is checked against
@@ -87,6 +89,7 @@ EXTRA_COLUMNS = [
     "learning_curve",
     "polyline_cost",
     "polyline_feasible",
+    "planner_seconds",
 ]
 
 __all__ = ["EXTRA_COLUMNS", "HELP", "NAME", "add_arguments", "execute", "parse_agents", "plan", "report"]
@@ -175,6 +178,14 @@ def parse_agents(text: str | None) -> list[str]:
     for a in raw:
         if a.lower() in allowed:
             a = a.lower()
+        elif "+" in a:  # a hybrid PLANNER+OPTIMIZER (baselines.planners.hybrid)
+            from baselines.planners.hybrid import check_hybrid
+
+            try:
+                check_hybrid(a)
+            except ValueError as exc:
+                raise BenchError(f"--agents: {str(exc).removeprefix('algorithm: ')}") from None
+            a = a.lower()
         elif planners.is_planner(a.lower()):
             raise BenchError(
                 f"--agents: planner {a!r} needs {planners.PLANNERS[a.lower()]}: pip install 'uavplan[ompl]'"
@@ -225,6 +236,8 @@ def _kind(label: str) -> tuple[str, str]:
 
     if planners.is_planner(label):
         return "planner", "oneshot"
+    if "+" in label:
+        return "hybrid", "oneshot"
     return "custom", ""
 
 
@@ -254,7 +267,7 @@ def plan(args: Any) -> Plan:
             raise BenchError(f"--hyperparams: {exc}") from None
     from baselines.bench.planning import planner_options
 
-    planner_names = [a for a in agents if _kind(a)[0] == "planner"]
+    planner_names = [a for a in agents if _kind(a)[0] in ("planner", "hybrid")]
     popts = planner_options(args, planner_names, [paths.get(s, s) for s in scenarios]) if planner_names else {}
     from baselines.bench.flight import FLY_COLUMNS, fly_options
 
@@ -407,6 +420,7 @@ def execute(spec: RunSpec) -> RunOutcome:
         "learning_curve": _learning_curve(res.episode_costs, budget),
         "polyline_cost": res.extra.get("polyline_cost", ""),
         "polyline_feasible": res.extra.get("polyline_feasible", ""),
+        "planner_seconds": res.extra.get("planning_seconds", ""),
     }
     n_held = int(o.get("heldout", 0))
     if n_held:

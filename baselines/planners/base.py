@@ -114,7 +114,9 @@ class PlanResult:
     returned a path), ``cost`` (the joint :class:`CostResult` of the polylines, pop 1),
     ``seconds`` (wall time of planning), ``waypoints`` (n_uav, n_waypoints, 3) the least-squares
     fit to the scenario's waypoints and ``fit_cost`` its :class:`CostResult` (its feasibility is
-    measured, not assumed), ``info`` per-UAV planner details (replans, states, ...)."""
+    measured, not assumed), ``info`` per-UAV planner details (replans, states, ...), ``fit_info``
+    how the fit was found (:func:`baselines.planners.fit.keep_verdict`: a repair when the
+    least-squares fit broke a feasible polyline's verdict)."""
 
     name: str
     polylines: list[np.ndarray]
@@ -124,6 +126,7 @@ class PlanResult:
     waypoints: np.ndarray
     fit_cost: CostResult
     info: list[dict[str, Any]] = field(default_factory=list)
+    fit_info: dict[str, Any] = field(default_factory=dict)
 
     @property
     def feasible(self) -> bool:
@@ -163,8 +166,8 @@ def spheres_clear(A: np.ndarray, B: np.ndarray, avoid: np.ndarray) -> np.ndarray
 def fit_waypoints(sc: ue.Scenario, polylines: list[np.ndarray]) -> np.ndarray:
     """(n_uav, n_waypoints, 3): the waypoints whose clamped spline, at the chord-length parameters
     of 8 * n_samples points equally spaced along each polyline, is closest to those points in least
-    squares (start and goal fixed). The fit smooths corners, so it may break feasibility: callers
-    score it (``PathCost``) and report its verdict."""
+    squares (start and goal fixed). The fit smooths corners, so it may break feasibility:
+    :func:`plan_fleet` repairs it then (:mod:`baselines.planners.fit`) and scores the result."""
     from uavplan_env.world import spline
 
     m = 8 * sc.n_samples
@@ -212,8 +215,10 @@ def plan_fleet(name: str, plan_one: PlanOne, scenario: ue.Scenario | str, settin
         infos.append(info)
     seconds = time.perf_counter() - t0
     res = cost.score_polylines(polylines)
-    W = fit_waypoints(sc, polylines)
-    return PlanResult(name, polylines, found, res, seconds, W, cost(W[None]), infos)
+    from baselines.planners.fit import keep_verdict
+
+    W, fit_cost, fit_info = keep_verdict(cost, fit_waypoints(sc, polylines), None, bool(res.feasible[0]), settings.seed)
+    return PlanResult(name, polylines, found, res, seconds, W, fit_cost, infos, fit_info)
 
 
 def _conflicts(sc: ue.Scenario, polylines: list[np.ndarray], margin: float) -> np.ndarray:

@@ -17,7 +17,9 @@ z_ref); z_ref is the mean of the start and goal altitudes (the true J_height use
 mean altitude, unknown while the tree grows). Its admissible heuristic is ``w1 * distance``.
 J_o (threats) and the climb limit are hard constraints of the validity checks (the feasible set
 of the cost); J_curve and the turn limit depend on consecutive motions and cannot be an OMPL
-motion cost: they are measured when the result is scored, never assumed. J_m (separation) is
+motion cost: the found path's corners are cut to the turn limit afterwards
+(:mod:`baselines.planners.corners`, with the same validity checks), and the verdict is measured
+when the result is scored, never assumed. J_m (separation) is
 handled by prioritised planning (:mod:`baselines.planners.base`).
 
 Seeds. ``ompl.util.RNG.setSeed(seed)`` is honoured by OMPL only before its first random number
@@ -37,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from baselines.planners.base import PlannerSettings, shortcut, spheres_clear
+from baselines.planners.corners import round_corners, with_climb_headroom
 from uavplan_env.warmup import warm_up
 from uavplan_env.world import World
 
@@ -88,6 +91,7 @@ def plan_one(
         ou.RNG.setSeed(int(seed) + 1)  # OMPL rejects seed 0; honoured once per process (module docstring)
         _SEEDED.append(seed)
     sc = world.scenario
+    world = with_climb_headroom(world)  # room for the corner cuts below (baselines.planners.corners)
     space = ob.RealVectorStateSpace(3)
     bounds = ob.RealVectorBounds(3)
     for i in range(3):
@@ -139,6 +143,8 @@ def plan_one(
     V[0], V[-1] = start, goal
     if settings.objective == "length":  # shortcutting can only shorten; for "cost" it could raise J_height
         V = shortcut(world, V, res, avoid)
+    V, corner_info = round_corners(world, V, res, avoid)  # the turn limit, which no motion check sees
+    info.update(corner_info)
     info["vertices"] = int(V.shape[0])
     return V, info
 

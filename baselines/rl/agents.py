@@ -28,6 +28,10 @@ Built in:
   :class:`uavplan_env.World`, never the cost), fits the polyline to the scenario's waypoints and
   spends ONE evaluation on that fit, which it then flies; the polyline's own cost and verdict go
   into the flight's extras (``polyline_cost``, ``polyline_feasible``, ``fit_feasible``).
+* :class:`HybridAgent` (``"rrtstar+cmaes"``, any ``PLANNER+OPTIMIZER``,
+  :mod:`baselines.planners.hybrid`): plans like a :class:`PlannerAgent` (wall time, reported as
+  ``planning_seconds``), then spends the whole evaluation budget refining the fit with the
+  optimizer started from it (``x0``), as a :class:`MetaheuristicAgent` does through the arena.
 """
 
 from __future__ import annotations
@@ -446,6 +450,73 @@ class PlannerAgent:
         return flight
 
 
+class HybridAgent:
+    """A planner's path refined by an optimizer (module docstring). ``name``: ``PLANNER+OPTIMIZER``;
+    ``budget``: evaluations of the refinement; ``pop_size``: the optimizer's; the planner settings
+    as :class:`PlannerAgent`. CMA-ES/pycma refine locally (:func:`baselines.planners.hybrid.refine_params`)."""
+
+    def __init__(
+        self,
+        name: str,
+        budget: int,
+        pop_size: int = 30,
+        time_limit: float = 1.0,
+        objective: str = "length",
+        resolution: float | None = None,
+        margin: float | None = None,
+    ) -> None:
+        from baselines import planners
+        from baselines.planners import hybrid
+
+        self.planner, self.optimizer = hybrid.check_hybrid(name)
+        if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
+            raise ValueError(f"budget must be an integer >= 1, got {budget!r}")
+        self.name = name.lower()
+        self.budget = int(budget)
+        self.pop_size = int(pop_size)
+        self.settings: dict[str, Any] = {
+            "time_limit": float(time_limit),
+            "objective": objective,
+            "resolution": None if resolution is None else float(resolution),
+            "margin": None if margin is None else float(margin),
+        }
+        planners.PlannerSettings(**self.settings)  # fail fast on a bad setting
+        self.interface = "oneshot"
+
+    def solve(self, arena: Arena, seed: int) -> Flight:
+        import optimizers
+        from baselines import planners
+        from baselines.planners import hybrid
+
+        res = planners.plan(self.planner, arena.scenario, seed=int(seed), **self.settings)
+        x0 = np.clip(np.asarray(res.waypoints, dtype=np.float64).reshape(-1), arena.lower, arena.upper)
+        budget = min(self.budget, arena.remaining)
+        opt = optimizers.create(
+            self.optimizer,
+            arena.lower,
+            arena.upper,
+            pop_size=self.pop_size,
+            seed=seed,
+            max_evals=budget,
+            init=x0,
+            **hybrid.refine_params(self.optimizer),
+        )
+        while not opt.done:
+            X = opt.ask()
+            opt.tell(arena.evaluate(arena.to_action(X)))
+        flight = arena.fly()
+        flight.extra.update(
+            {
+                "iterations": int(opt.nit),
+                "polyline_cost": float(res.cost.total[0]),
+                "polyline_feasible": bool(res.feasible),
+                "fit_feasible": bool(res.fit_cost.feasible[0]),
+                "planning_seconds": res.seconds,
+            }
+        )
+        return flight
+
+
 def make_agent(
     name: str,
     budget: int,
@@ -464,6 +535,10 @@ def make_agent(
     key = name.strip()
     if planners.is_planner(key.lower()):
         return PlannerAgent(key.lower(), budget, **(planner or {}))
+    from baselines.planners.hybrid import is_hybrid
+
+    if is_hybrid(key):
+        return HybridAgent(key.lower(), budget, pop_size=pop_size, **(planner or {}))
     if key.lower() in optimizers.available():
         return MetaheuristicAgent(key.lower(), budget, pop_size=pop_size, max_iter=max_iter)
     if key.lower() in RL_AGENTS:
