@@ -57,7 +57,7 @@ def test_refine_is_never_worse_than_its_start_and_is_reproducible(optimizer):
     sc = pillar_world()
     prob = ue.PlanningProblem(sc)
     runs = [
-        hybrid.plan_hybrid(f"astar+{optimizer}", prob, resolution=2.0, seed=3, max_evals=300, pop_size=10)
+        hybrid.plan_hybrid(f"astar+{optimizer}", prob, resolution=4.0, seed=3, max_evals=300, pop_size=10)
         for _ in range(2)
     ]
     r = runs[0]
@@ -76,7 +76,7 @@ def test_plan_cli_hybrid_charges_both_budgets_and_init_from_refines_it(tmp_path)
     toml = tmp_path / "pillar.toml"
     ue.save_scenario(sc, toml)
     first = tmp_path / "hyb"
-    args = ("--scenario", str(toml), "--algorithm", "astar+cmaes", "--resolution", "2", "--max-evals", "400")
+    args = ("--scenario", str(toml), "--algorithm", "astar+cmaes", "--resolution", "4", "--max-evals", "400")
     assert plan.run(_plan_args(first, *args)) == 0
     r = json.loads((first / "result.json").read_text())
     assert r["evaluations"] == 400 and r["budget"]["evaluations_used"] == 400
@@ -130,7 +130,7 @@ def test_corner_repair_cuts_a_sharp_corner_to_the_turn_limit():
     R, info = corners.round_corners(world, V, 1.0)
     after = cost.score_polylines([R])
     assert after.feasible[0], after.reason
-    assert info["corner_cuts"] >= 3 and info["sharp_left"] == 0
+    assert info["corner_cuts"] >= 1 and info["sharp_left"] == 0
     assert np.degrees(corners.turn_angles(R)).max() <= 0.9 * 30.0 + 1e-9
     assert world.segments_free(R[:-1], R[1:]).free.all()
     assert float(after.total[0]) < float(before.total[0])

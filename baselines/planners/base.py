@@ -32,7 +32,16 @@ from uavplan_env.cost import CostResult, clock_positions
 from uavplan_env.warmup import warm_up
 from uavplan_env.world import World
 
-__all__ = ["MAX_REPLANS", "OBJECTIVES", "PlanResult", "PlannerSettings", "fit_waypoints", "plan_fleet", "shortcut"]
+__all__ = [
+    "MAX_REPLANS",
+    "OBJECTIVES",
+    "PlanResult",
+    "PlannerSettings",
+    "additive_cost",
+    "fit_waypoints",
+    "plan_fleet",
+    "shortcut",
+]
 
 OBJECTIVES = ("length", "cost")
 #: Replans of one UAV after a separation conflict with the UAVs planned before it.
@@ -133,18 +142,41 @@ class PlanResult:
         return bool(self.cost.feasible[0])
 
 
-def shortcut(world: World, V: np.ndarray, resolution: float, avoid: np.ndarray | None = None) -> np.ndarray:
+def additive_cost(A: np.ndarray, B: np.ndarray, w1: float, k: float, z_ref: float) -> np.ndarray:
+    """(N,) the ``cost`` objective of straight motions A -> B (N, 3): ``len * (w1 + k (a^2 + ab + b^2) / 3)``
+    with a, b the end heights above ``z_ref`` (``w1 J_path + w2 J_height`` with J_height's integral
+    form about a fixed reference altitude, exact on a straight motion; ``k = w2 / L0``)."""
+    a, b = A[:, 2] - z_ref, B[:, 2] - z_ref
+    return np.linalg.norm(B - A, axis=1) * (w1 + k * (a * a + a * b + b * b) / 3.0)
+
+
+def shortcut(
+    world: World,
+    V: np.ndarray,
+    resolution: float,
+    avoid: np.ndarray | None = None,
+    motion_cost: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+) -> np.ndarray:
     """Greedy shortcutting: from each kept vertex, jump to the farthest later vertex whose straight
-    segment is free (``world.segments_free`` at ``resolution``, and outside ``avoid``). One batched
-    query per kept vertex; the ends are kept. Returns the kept vertices (k', 3)."""
+    segment is free (``world.segments_free`` at ``resolution``, and outside ``avoid``) and, with
+    ``motion_cost(A, B) -> (N,)``, costs no more than the path it replaces (a shortcut that is
+    shorter can still cost more: a straight climb instead of a level stretch raises J_height).
+    One batched query per kept vertex; the ends are kept. Returns the kept vertices (k', 3)."""
     keep = [0]
     i = 0
     n = V.shape[0]
+    along = None
+    if motion_cost is not None:  # the path's own cost up to each vertex
+        along = np.concatenate([[0.0], np.cumsum(motion_cost(V[:-1], V[1:]))])
     while i < n - 1:
         later = V[i + 1 :]
         ok = world.segments_free(np.repeat(V[i : i + 1], len(later), axis=0), later, resolution).free
         if avoid is not None and len(avoid):
             ok &= spheres_clear(np.repeat(V[i : i + 1], len(later), axis=0), later, avoid)
+        if along is not None and motion_cost is not None:
+            direct = motion_cost(np.repeat(V[i : i + 1], len(later), axis=0), later)
+            ok &= direct <= (along[i + 1 :] - along[i]) * (1 + 1e-12)
+            ok[0] = True  # the next vertex itself: the path's own motion
         j = i + 1 + (int(np.flatnonzero(ok)[-1]) if ok.any() else 0)
         keep.append(j)
         i = j

@@ -10,7 +10,9 @@ heuristic: the same optimal grid path) with each move's cost its length times th
 two cells' costs: 1 for ``objective="length"``, ``w1 + (w2 / L0) (z - z_ref)^2`` for
 ``"cost"`` (the additive terms, as for the OMPL objective, :mod:`baselines.planners.sampling`).
 The grid path is joined to the exact start and goal and shortcut with ``World.segments_free``
-(exact threat tests, terrain every ``resolution``, the climb limit).
+(exact threat tests, terrain every ``resolution``, the climb limit); for ``"cost"`` a shortcut
+is taken only where it costs no more than the grid path it replaces (the same additive cost).
+Its corners are then rounded to the turn limit (:mod:`baselines.planners.corners`).
 
 In a metric scenario (``units = "m"``) the layers are ``resolution * tan(climb_max)`` apart
 instead (at most ``resolution``), so that a face-diagonal move climbs just under the UAV's limit:
@@ -25,11 +27,13 @@ from __future__ import annotations
 
 import itertools
 import math
+from functools import partial
 from typing import Any
 
 import numpy as np
 
-from baselines.planners.base import PlannerSettings, shortcut
+from baselines.planners.base import PlannerSettings, additive_cost, shortcut
+from baselines.planners.corners import round_corners
 from uavplan_env.world import World
 
 __all__ = ["MAX_GRID_NODES", "check_grid", "grid_nodes", "plan_one"]
@@ -95,12 +99,13 @@ def plan_one(
     if len(avoid):
         d2 = ((P[:, None, :] - avoid[None, :, :3]) ** 2).sum(axis=-1)
         free &= (d2 >= avoid[None, :, 3] ** 2).all(axis=1)
+    w1, w2, _ = sc.weights
+    z_ref = 0.5 * (start[2] + goal[2])
+    k = w2 / float(np.linalg.norm(goal - start))
     if settings.objective == "length":
         cell = np.ones(P.shape[0])
     else:
-        w1, w2, _ = sc.weights
-        z_ref = 0.5 * (start[2] + goal[2])
-        cell = w1 + w2 / float(np.linalg.norm(goal - start)) * (P[:, 2] - z_ref) ** 2
+        cell = w1 + k * (P[:, 2] - z_ref) ** 2
     costs = np.where(free, cell, np.inf).reshape(tuple(n))
 
     def nearest_free(p: np.ndarray) -> tuple[int, ...] | None:
@@ -132,6 +137,12 @@ def plan_one(
     cells = np.array(mcp.traceback(b), dtype=float)
     V = np.concatenate([start[None], box[:, 0] + step * cells, goal[None]])
     info["grid_vertices"] = int(len(cells))
-    V = shortcut(world, V, r, avoid)
+    # "cost": a shortcut must not cost more than the grid path it replaces (a plain shortcut turned
+    # the objective's level stretch at z_ref into a straight climb: docs/planners.md, "A* and the cost")
+    V = shortcut(
+        world, V, r, avoid, None if settings.objective == "length" else partial(additive_cost, w1=w1, k=k, z_ref=z_ref)
+    )
+    V, corner_info = round_corners(world, V, r, avoid)  # the turn limit, which no grid move sees
+    info.update(corner_info)
     info["vertices"] = int(V.shape[0])
     return V, info

@@ -34,11 +34,12 @@ bindings (measured).
 from __future__ import annotations
 
 import math
+from functools import partial
 from typing import Any
 
 import numpy as np
 
-from baselines.planners.base import PlannerSettings, shortcut, spheres_clear
+from baselines.planners.base import PlannerSettings, additive_cost, shortcut, spheres_clear
 from baselines.planners.corners import round_corners, with_climb_headroom
 from uavplan_env.warmup import warm_up
 from uavplan_env.world import World
@@ -141,8 +142,12 @@ def plan_one(
     path = pdef.getSolutionPath()
     V = np.array([[path.getState(i)[k] for k in range(3)] for i in range(path.getStateCount())])
     V[0], V[-1] = start, goal
-    if settings.objective == "length":  # shortcutting can only shorten; for "cost" it could raise J_height
+    if settings.objective == "length":
         V = shortcut(world, V, res, avoid)
+    else:  # a shortcut shortens, but could raise J_height: only those that cost no more are taken
+        w1, w2, _ = sc.weights
+        k = w2 / float(np.linalg.norm(goal - start))
+        V = shortcut(world, V, res, avoid, partial(additive_cost, w1=w1, k=k, z_ref=0.5 * (start[2] + goal[2])))
     V, corner_info = round_corners(world, V, res, avoid)  # the turn limit, which no motion check sees
     info.update(corner_info)
     info["vertices"] = int(V.shape[0])
