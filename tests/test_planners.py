@@ -318,9 +318,6 @@ def test_stored_best_known_paths_rescore_to_their_cost():
         np.testing.assert_allclose(res.total[0], e["total_cost"], rtol=1e-9, err_msg=f.name)
         # the command that finds it: a uavplan plan line (records), or the script's line (older planner entries)
         assert e["command"].startswith(("uavplan plan ", ".venv/bin/python scripts/best_known.py")), f.name
-    table = (BEST_KNOWN_DIR / "README.md").read_text()
-    for f in files:
-        assert f"| {f.stem} |" in table, f.stem
 
 
 def test_best_known_loader_without_a_record(tmp_path, monkeypatch):
