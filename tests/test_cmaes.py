@@ -224,7 +224,12 @@ def test_eigendecomposition_is_lazy(monkeypatch):
 # ----------------------------------------------------------------------------- fidelity
 @pytest.mark.parametrize(
     "f, half, budget",
-    [(rotated_ellipsoid, 5.0, 2500), (rosenbrock, 5.0, 2500), (rastrigin, 5.12, 3000)],
+    [
+        (rotated_ellipsoid, 5.0, 2500),  # the default suite's fidelity check (its negative control below)
+        # 30-40 s each on 2 cores: under -m slow, with the 30-D runs
+        pytest.param(rosenbrock, 5.0, 2500, marks=pytest.mark.slow),
+        pytest.param(rastrigin, 5.12, 3000, marks=pytest.mark.slow),
+    ],
     ids=["rotated_ellipsoid", "rosenbrock", "rastrigin"],
 )
 def test_rank_sum_does_not_separate_cmaes_from_pycma(f, half, budget):
