@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 
 import numpy as np
 import pytest
@@ -233,7 +234,7 @@ def test_animate_and_html_outputs(tmp_path, capsys):
         assert gif.n_frames == 5 * 1 + 1  # ceil(T * fps / (T / 1 s)) + 1
     assert "fleet.gif: 6 frames at 5 fps" in out
     html = (tmp_path / "plan.html").read_text()
-    assert 'class="plotly-graph-div"' in html and "straight: UAV 3" in html
+    assert 'class="plotly-graph-div"' in html and re.search(r"straight: [0-9.]+ \([^)]*\): UAV 3", html)
 
 
 def test_make_figures_writes_every_picture_with_make_demo_settings(tmp_path):

@@ -9,20 +9,37 @@ re-scored with ``PathCost``), ``command`` (the ``uavplan plan`` line that finds 
 table (a planner's polyline, its settings and ``command``, no ``scored_as``) are read as
 polylines. A scenario without a record has none: :func:`best_known` returns None and the tables
 leave the gap out. docs/data/best-known/README.md is the table of all records (:func:`write_table`).
+The wheel ships the records too (``<prefix>/share/uavplan/best-known``), so an installed package finds them.
 """
 
 from __future__ import annotations
 
 import json
+import site
+import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["BEST_KNOWN_DIR", "best_known", "load_entry", "records", "rescore", "write_table"]
+__all__ = ["BEST_KNOWN_DIR", "best_known", "installed_dirs", "load_entry", "records", "rescore", "write_table"]
 
-#: where the best-known entries live (the repository's docs/data/best-known)
-BEST_KNOWN_DIR = Path(__file__).resolve().parents[2] / "docs" / "data" / "best-known"
+#: where the records are written and read in a source tree (the repository's docs/data/best-known)
+SOURCE_DIR = Path(__file__).resolve().parents[2] / "docs" / "data" / "best-known"
+
+
+def installed_dirs() -> list[Path]:
+    """Where an installed package keeps the records: pyproject.toml's ``data-files`` put them in
+    ``share/uavplan/best-known`` under the install prefix (a venv, the system, or ``--user``)."""
+    return [Path(base) / "share" / "uavplan" / "best-known" for base in (sys.prefix, site.getuserbase())]
+
+
+def _entries_dir() -> Path:
+    return next((d for d in [SOURCE_DIR, *installed_dirs()] if d.is_dir()), SOURCE_DIR)
+
+
+#: where the records live: the source tree's docs/data/best-known, else the installed copy
+BEST_KNOWN_DIR = _entries_dir()
 
 
 def load_entry(scenario: str) -> dict[str, Any] | None:
