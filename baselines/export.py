@@ -41,7 +41,7 @@ from baselines.cliargs import describe, out_dir_problem
 FORMAT_NAMES = ("qgc-plan", "wpl", "geojson", "kml", "csv")
 
 
-def _usage(cmd: str, message: str) -> SystemExit:
+def usage_error(cmd: str, message: str) -> SystemExit:
     return SystemExit(f"uavplan {cmd}: error: {message}")
 
 
@@ -144,25 +144,29 @@ def load_result(cmd: str, result_dir: str, scenario: str | None = None) -> tuple
 
     path = Path(result_dir) / "result.json"
     if not Path(result_dir).is_dir():
-        raise _usage(
+        raise usage_error(
             cmd, f"argument RESULT_DIR: {result_dir!r} is not a directory; allowed: a uavplan plan --out folder"
         )
     if not path.is_file():
-        raise _usage(cmd, f"argument RESULT_DIR: {str(path)!r} does not exist; allowed: a folder uavplan plan wrote")
+        raise usage_error(
+            cmd, f"argument RESULT_DIR: {str(path)!r} does not exist; allowed: a folder uavplan plan wrote"
+        )
     try:
         result = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise _usage(cmd, f"{path}: not valid JSON ({exc}); allowed: the result.json uavplan plan writes") from None
+        raise usage_error(
+            cmd, f"{path}: not valid JSON ({exc}); allowed: the result.json uavplan plan writes"
+        ) from None
     if not isinstance(result, dict):
-        raise _usage(cmd, f"{path}: expected a JSON object, got {type(result).__name__}")
+        raise usage_error(cmd, f"{path}: expected a JSON object, got {type(result).__name__}")
     name = scenario if scenario is not None else result.get("scenario")
     if not isinstance(name, str):
-        raise _usage(cmd, f"{path}: no 'scenario' name; pass --scenario")
+        raise usage_error(cmd, f"{path}: no 'scenario' name; pass --scenario")
     try:
         sc = ue.load_scenario(name)
     except ue.ScenarioError as exc:
         hint = "" if scenario is not None else " (result.json's scenario; pass --scenario NAME|TOML)"
-        raise _usage(cmd, f"argument --scenario: {exc}{hint}") from None
+        raise usage_error(cmd, f"argument --scenario: {exc}{hint}") from None
     try:
         if result.get("polyline") is not None:
             polys = [np.asarray(V, dtype=np.float64) for V in result["polyline"]]
@@ -181,7 +185,9 @@ def load_result(cmd: str, result_dir: str, scenario: str | None = None) -> tuple
         else:
             raise ValueError("no path: neither 'waypoints' nor 'polyline'")
     except (TypeError, ValueError) as exc:
-        raise _usage(cmd, f"{path}: {exc}; allowed: a result.json of uavplan plan for scenario {sc.name!r}") from None
+        raise usage_error(
+            cmd, f"{path}: {exc}; allowed: a result.json of uavplan plan for scenario {sc.name!r}"
+        ) from None
     return sc, S, result
 
 
@@ -212,7 +218,7 @@ def write_files(cmd: str, files: list[Path], texts: list[str]) -> None:
             f.parent.mkdir(parents=True, exist_ok=True)
             f.write_text(text)
         except OSError as exc:
-            raise _usage(cmd, f"argument --out: {str(f)!r} cannot be written: {exc.strerror or exc}") from None
+            raise usage_error(cmd, f"argument --out: {str(f)!r} cannot be written: {exc.strerror or exc}") from None
 
 
 def make_missions(cmd: str, sc: Any, S: np.ndarray, args: argparse.Namespace) -> list:
@@ -222,7 +228,7 @@ def make_missions(cmd: str, sc: Any, S: np.ndarray, args: argparse.Namespace) ->
     try:
         return missions(sc, S, spacing=args.spacing, tolerance=args.tolerance)
     except ArgumentError as exc:
-        raise _usage(cmd, f"argument --{str(exc).split(':')[0]}: {exc}") from None
+        raise usage_error(cmd, f"argument --{str(exc).split(':')[0]}: {exc}") from None
 
 
 def describe_missions(ms: list, metres: float) -> list[str]:
@@ -244,7 +250,7 @@ def run(args: argparse.Namespace) -> int:
     for f in files:
         problem = file_problem(f, args.force)
         if problem:
-            raise _usage("export", f"argument --out: {problem}")
+            raise usage_error("export", f"argument --out: {problem}")
     check_scale("export", sc, args.scale)
     ms = make_missions("export", sc, S, args)
     frame = Frame(scale=args.scale, origin=args.origin, altitude=args.altitude, speed=args.speed)
@@ -266,4 +272,4 @@ def run(args: argparse.Namespace) -> int:
 def check_scale(cmd: str, sc: Any, scale: float) -> None:
     """A scenario in metres has scale 1: SystemExit(one line) for another ``--scale``."""
     if getattr(sc, "units", "unit") == "m" and scale != 1.0:
-        raise _usage(cmd, f"argument --scale: scenario {sc.name!r} is in metres; allowed: 1 (or leave it out)")
+        raise usage_error(cmd, f"argument --scale: scenario {sc.name!r} is in metres; allowed: 1 (or leave it out)")

@@ -34,13 +34,13 @@ import numpy as np
 
 from baselines.cliargs import describe, nonnegative_int, out_dir_problem
 from baselines.export import (
-    _usage,
     add_path_arguments,
     check_scale,
     describe_missions,
     file_problem,
     finite_positive,
     load_result,
+    usage_error,
 )
 
 DYNAMICS = ("rotorpy",)
@@ -93,7 +93,7 @@ def settings_from(cmd: str, args: argparse.Namespace, sc: Any) -> Any:
             seed=args.seed,
         )
     except ArgumentError as exc:
-        raise _usage(cmd, f"argument --{str(exc).split(':')[0].replace('_', '-')}: {exc}") from None
+        raise usage_error(cmd, f"argument --{str(exc).split(':')[0].replace('_', '-')}: {exc}") from None
     return s
 
 
@@ -104,29 +104,29 @@ def run(args: argparse.Namespace) -> int:
     try:
         require_rotorpy()
     except MissingExtraError as exc:
-        raise _usage("fly", f"argument --dynamics rotorpy: {exc}") from None
+        raise usage_error("fly", f"argument --dynamics rotorpy: {exc}") from None
     sc, S, result = load_result("fly", args.result_dir, args.scenario)
     settings = settings_from("fly", args, sc)
     out = Path(args.out_dir if args.out_dir is not None else args.result_dir)
     problem = out_dir_problem(out)
     if problem:
-        raise _usage("fly", f"argument --out: {problem}")
+        raise usage_error("fly", f"argument --out: {problem}")
     targets = [out / "flight.json"] + ([] if args.no_pictures else [out / "flight.png"])
     for f in targets:
         problem = file_problem(f, args.force)
         if problem:
-            raise _usage("fly", f"argument --out: {problem}")
+            raise usage_error("fly", f"argument --out: {problem}")
     try:
         ms = missions(sc, S, spacing=args.spacing, tolerance=args.tolerance)
     except ArgumentError as exc:
-        raise _usage("fly", f"argument --{str(exc).split(':')[0]}: {exc}") from None
+        raise usage_error("fly", f"argument --{str(exc).split(':')[0]}: {exc}") from None
     scale = settings.scale_for(sc)
     for line in describe_missions(ms, scale):
         print(line)
     try:
         flight = fly(sc, ms, S, settings)
     except ArgumentError as exc:  # e.g. MinSnap found no trajectory through a mission: one line
-        raise _usage("fly", f"{exc}; try other --spacing, --tolerance or --speed") from None
+        raise usage_error("fly", f"{exc}; try other --spacing, --tolerance or --speed") from None
     doc = {
         "result_dir": str(args.result_dir),
         "scenario": sc.name,

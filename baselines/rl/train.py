@@ -33,6 +33,7 @@ import gymnasium as gym
 import numpy as np
 
 from baselines.rl import zoo
+from baselines.rl.zoo import ALGORITHMS
 
 if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
@@ -50,13 +51,6 @@ __all__ = [
     "set_torch_threads",
     "train",
 ]
-
-
-def ALGORITHMS() -> dict[str, type]:
-    """``{"ppo": PPO, "sac": SAC, "td3": TD3}`` (imports stable-baselines3)."""
-    from stable_baselines3 import PPO, SAC, TD3
-
-    return {"ppo": PPO, "sac": SAC, "td3": TD3}
 
 
 def is_fleet_id(env_id: str) -> bool:

@@ -38,6 +38,7 @@ from typing import Any
 import yaml
 
 __all__ = [
+    "ALGORITHMS",
     "ALGOS",
     "MAX_POLICY_WEIGHTS",
     "SPECIAL_KEYS",
@@ -170,12 +171,18 @@ def parse_override(text: str) -> tuple[str, Any]:
         ) from None
 
 
+def ALGORITHMS() -> dict[str, type]:
+    """``{"ppo": PPO, "sac": SAC, "td3": TD3}``: the stable-baselines3 classes the hyperparameters
+    configure (imports stable-baselines3)."""
+    from stable_baselines3 import PPO, SAC, TD3
+
+    return {"ppo": PPO, "sac": SAC, "td3": TD3}
+
+
 def check_keys(algo: str, hp: dict[str, Any]) -> None:
     """``ValueError`` naming the first key of ``hp`` that is neither a :data:`SPECIAL_KEYS` entry nor a
     keyword of the stable-baselines3 class of ``algo`` (so a typo fails before any run, not after one)."""
     import inspect
-
-    from baselines.rl.train import ALGORITHMS
 
     algo = _check_algo(algo)
     cls: Any = ALGORITHMS()[algo]

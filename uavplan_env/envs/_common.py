@@ -55,7 +55,7 @@ def scenario_for_reset(
     difficulty: str,
     n_waypoints: int,
     n_uav: int,
-    kind: str = "mountain",
+    kind: str,
 ) -> Scenario | None:
     """The scenario a ``reset`` switches to, or None to keep the current one.
 

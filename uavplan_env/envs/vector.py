@@ -178,7 +178,9 @@ class _UAVVectorBase(VectorEnv):
             self._groups = [by_row[i] for i in sorted(by_row)]
             return
         # not randomising: the generator is never drawn from (only the option can switch the scenario)
-        sc = C.scenario_for_reset(scenario_option, False, partial(self._rng, 0), self.difficulty, self.n_waypoints, 1)
+        sc = C.scenario_for_reset(
+            scenario_option, False, partial(self._rng, 0), self.difficulty, self.n_waypoints, 1, self.config.kind
+        )
         if sc is not None:
             self._groups = [_Group(self, sc, np.arange(self.num_envs))]
         g = self._groups[0]
