@@ -54,7 +54,16 @@ EXTRA_COLUMNS = (
     + ["fit_total", "fit_feasible", "planner_seconds"]
 )
 
-__all__ = ["EXTRA_COLUMNS", "PlanningBench", "add_arguments", "parse_scenarios", "plan", "execute", "outcome_extras"]
+__all__ = [
+    "EXTRA_COLUMNS",
+    "PlanningBench",
+    "add_arguments",
+    "add_planner_arguments",
+    "parse_scenarios",
+    "plan",
+    "execute",
+    "outcome_extras",
+]
 
 
 def add_arguments(p: Any, default: list[str]) -> None:
@@ -70,7 +79,16 @@ def add_arguments(p: Any, default: list[str]) -> None:
         help=f"waypoint encoding of the decision vector (default {DEFAULT_ENCODING})",
     )
     add_params_argument(p)
-    g = p.add_argument_group("classical planners (baselines.planners, extra ompl)")
+    add_planner_arguments(p, "classical planners (baselines.planners, extra ompl)")
+    from baselines.bench.flight import add_fly_arguments
+
+    add_fly_arguments(p)
+
+
+def add_planner_arguments(p: Any, title: str) -> None:
+    """The planners' options (``--time-limit --objective --resolution --margin``) in a group ``title``;
+    read back by :func:`planner_options`."""
+    g = p.add_argument_group(title)
     g.add_argument("--time-limit", type=float, default=1.0, help="planners: wall seconds per UAV (default 1)")
     g.add_argument("--objective", default="length", help="planners: length | cost (default length)")
     g.add_argument(
@@ -85,9 +103,6 @@ def add_arguments(p: Any, default: list[str]) -> None:
         default=None,
         help="planners: obstacle inflation, world units (default 0.5; metric scenarios: half the resolution)",
     )
-    from baselines.bench.flight import add_fly_arguments
-
-    add_fly_arguments(p)
 
 
 def split_algorithms(text: str | None) -> tuple[list[str], list[str]]:

@@ -142,21 +142,9 @@ def add_arguments(p: Any) -> None:
         help="override the RL hyperparameter YAML: KEY=VALUE for every RL agent, ALGO.KEY=VALUE for one "
         "(e.g. 'policy_kwargs={net_arch: [32]}' sac.learning_starts=100)",
     )
-    g = p.add_argument_group("classical planners (baselines.planners, extra ompl): their budget is wall time")
-    g.add_argument("--time-limit", type=float, default=1.0, help="planners: wall seconds per UAV (default 1)")
-    g.add_argument("--objective", default="length", help="planners: length | cost (default length)")
-    g.add_argument(
-        "--resolution",
-        type=float,
-        default=None,
-        help="planners: world units of checks and grid (default 1; metric scenarios: the grid cell)",
-    )
-    g.add_argument(
-        "--margin",
-        type=float,
-        default=None,
-        help="planners: obstacle inflation, world units (default 0.5; metric scenarios: half the resolution)",
-    )
+    from baselines.bench.planning import add_planner_arguments
+
+    add_planner_arguments(p, "classical planners (baselines.planners, extra ompl): their budget is wall time")
     # iterations=None: each metaheuristic's max_iter is matched to the budget (optimizers.budget.matched_max_iter)
     p.set_defaults(runs=3, iterations=None)
     from baselines.bench.flight import add_fly_arguments
