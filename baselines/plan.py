@@ -255,6 +255,27 @@ def _finite(obj):
     return obj
 
 
+def _check_planner_settings(args: argparse.Namespace, planner_name: str) -> None:
+    """The planner options of ``args`` as :class:`PlannerSettings` checks them, and PRM*'s objective:
+    a mistake is one usage line, before any planning (planners and the planner half of a hybrid)."""
+    from baselines import planners
+
+    try:
+        planners.PlannerSettings(
+            time_limit=args.time_limit,
+            resolution=args.resolution,
+            objective=args.objective,
+            margin=args.margin,
+            seed=args.seed,
+        )
+    except ValueError as exc:
+        raise _usage(f"argument --{str(exc).split(':')[0].replace('_', '-')}: {exc}") from None
+    if planner_name == "prmstar" and args.objective != "length":
+        from baselines.planners.sampling import PRM_OBJECTIVE_ERROR
+
+        raise _usage(f"argument --{PRM_OBJECTIVE_ERROR}")
+
+
 def _usage(message: str) -> SystemExit:
     """A user mistake: ``uavplan`` prints the one line and exits with status 2."""
     return SystemExit(f"uavplan plan: error: {message}")
@@ -319,20 +340,7 @@ def _prepare(args):
             planner_name, optimizer_name = hybrid.check_hybrid(args.algorithm)
         except ValueError as exc:
             raise _usage(f"argument --{exc}") from None
-        try:
-            planners.PlannerSettings(
-                time_limit=args.time_limit,
-                resolution=args.resolution,
-                objective=args.objective,
-                margin=args.margin,
-                seed=args.seed,
-            )
-        except ValueError as exc:
-            raise _usage(f"argument --{str(exc).split(':')[0].replace('_', '-')}: {exc}") from None
-        if planner_name == "prmstar" and args.objective != "length":
-            from baselines.planners.sampling import PRM_OBJECTIVE_ERROR
-
-            raise _usage(f"argument --{PRM_OBJECTIVE_ERROR}")
+        _check_planner_settings(args, planner_name)
         _check_optimizer(args, prob, optimizer_name, hybrid.refine_params(optimizer_name))
     elif planners.is_planner(args.algorithm):
         if args.algorithm not in planners.available():
@@ -340,20 +348,7 @@ def _prepare(args):
                 f"argument --algorithm: {args.algorithm} needs {planners.PLANNERS[args.algorithm]}; allowed: "
                 "pip install 'uavplan[ompl]'"
             )
-        try:
-            planners.PlannerSettings(
-                time_limit=args.time_limit,
-                resolution=args.resolution,
-                objective=args.objective,
-                margin=args.margin,
-                seed=args.seed,
-            )
-        except ValueError as exc:
-            raise _usage(f"argument --{str(exc).split(':')[0].replace('_', '-')}: {exc}") from None
-        if args.algorithm == "prmstar" and args.objective != "length":
-            from baselines.planners.sampling import PRM_OBJECTIVE_ERROR
-
-            raise _usage(f"argument --{PRM_OBJECTIVE_ERROR}")
+        _check_planner_settings(args, args.algorithm)
         if args.algorithm == "astar":  # the grid's size, before anything is allocated
             from baselines.planners.base import default_scale
             from baselines.planners.grid import check_grid
