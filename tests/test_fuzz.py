@@ -101,6 +101,43 @@ def _metric_docs() -> dict[str, dict]:
 
 DOCS.update(_metric_docs())
 
+
+def _lonlat_doc() -> tuple[dict, list[dict]]:
+    """jacksboro-single with its start and goal as ``start_lonlat`` / ``goal_lonlat`` (the same
+    points), and six of the city's footprints placed on its map (metres) as GeoJSON features in
+    WGS 84 longitude, latitude; ({}, []) without pyproj."""
+    try:
+        import pyproj
+    except ImportError:
+        return {}, []
+    doc = copy.deepcopy(DOCS["jacksboro-single"])
+    sc = ue.load_scenario("jacksboro-single")
+    to_ll = pyproj.Transformer.from_crs(sc.georef.crs, "EPSG:4326", always_xy=True)
+
+    def lonlat(xy):
+        return np.stack(to_ll.transform(xy[:, 0] + sc.georef.origin[0], xy[:, 1] + sc.georef.origin[1]), axis=-1)
+
+    ground = ue.Terrain.from_scenario(sc)
+    for key, p in (("start", sc.starts[0]), ("goal", sc.goals[0])):
+        del doc["uav"][0][key]
+        doc["uav"][0][f"{key}_lonlat"] = [*lonlat(p[None, :2])[0].tolist(), float(p[2] - ground.height(p[0], p[1]))]
+    feats = []
+    for t in DOCS["city-single"]["threats"]["building"][:6]:
+        ring = lonlat(4000.0 + 20.0 * np.array(t["footprint"]))
+        feats.append(
+            {
+                "type": "Feature",
+                "properties": {"height": 20.0 * t["height"]},
+                "geometry": {"type": "Polygon", "coordinates": [ring.tolist() + ring[:1].tolist()]},
+            }
+        )
+    return doc, feats
+
+
+_LONLAT_DOC, LONLAT_FEATS = _lonlat_doc()
+if _LONLAT_DOC:
+    DOCS["jacksboro-lonlat"] = _LONLAT_DOC
+
 # ----------------------------------------------------------------------------- hostile values
 _HUGE_INTS = st.sampled_from([10**20, -(10**20), 10**309, 9 * 10**309, 2**63, -(2**63) - 1])
 _FLOATS = st.one_of(
@@ -270,9 +307,18 @@ def _load_case(tmp_path, data: bytes) -> str:
 
 
 # ----------------------------------------------------------------------------- scenario TOMLs
+@pytest.fixture(scope="module")
+def warm_cost():
+    """The cost kernels compiled before the first timed case (a first compile under load took 6.6 s:
+    CASE_SECONDS bounds a case, not numba)."""
+    for name in ("paper-single", "jacksboro-single", "city-single"):
+        prob = ue.PlanningProblem(ue.load_scenario(name))
+        prob(prob.encode(prob.straight_line()))
+
+
 @settings(max_examples=200, **SETTINGS)
 @given(doc=mutated_doc())
-def test_fuzz_scenario_documents(tmp_path_factory, doc):
+def test_fuzz_scenario_documents(warm_cost, tmp_path_factory, doc):
     text = _to_toml(doc)
     if text is not None:
         _load_case(tmp_path_factory.mktemp("doc"), text.encode("utf-8"))
@@ -280,14 +326,14 @@ def test_fuzz_scenario_documents(tmp_path_factory, doc):
 
 @settings(max_examples=100, **SETTINGS)
 @given(data=mutated_text())
-def test_fuzz_scenario_text(tmp_path_factory, data):
+def test_fuzz_scenario_text(warm_cost, tmp_path_factory, data):
     _load_case(tmp_path_factory.mktemp("txt"), data)
 
 
 @pytest.mark.slow
 @settings(max_examples=2000, **SETTINGS)
 @given(doc=mutated_doc())
-def test_fuzz_scenario_documents_slow(tmp_path_factory, doc):
+def test_fuzz_scenario_documents_slow(warm_cost, tmp_path_factory, doc):
     text = _to_toml(doc)
     if text is not None:
         _load_case(tmp_path_factory.mktemp("doc"), text.encode("utf-8"))
@@ -296,25 +342,37 @@ def test_fuzz_scenario_documents_slow(tmp_path_factory, doc):
 @pytest.mark.slow
 @settings(max_examples=1000, **SETTINGS)
 @given(data=mutated_text())
-def test_fuzz_scenario_text_slow(tmp_path_factory, data):
+def test_fuzz_scenario_text_slow(warm_cost, tmp_path_factory, data):
     _load_case(tmp_path_factory.mktemp("txt"), data)
 
 
-@pytest.mark.slow
 @st.composite
-def mutated_geojson(draw) -> bytes:
-    """The city's buildings as a GeoJSON FeatureCollection with one to three mutations (or its text
-    with bytes changed)."""
-    doc = copy.deepcopy(DOCS["city-single"])  # the mutations below change lists in place
-    feats = [
-        {
-            "type": "Feature",
-            "properties": {"height": t["height"]},
-            "geometry": {"type": "Polygon", "coordinates": [t["footprint"] + t["footprint"][:1]]},
-        }
-        for t in doc["threats"]["building"][:6]
-    ]
-    gj: dict = {"type": "FeatureCollection", "features": feats}
+def mutated_geojson(draw, feats: list[dict] | None = None) -> bytes:
+    """The city's buildings (or ``feats``) as a GeoJSON FeatureCollection with one to three
+    mutations (or its text with bytes changed)."""
+    if feats is None:
+        feats = [
+            {
+                "type": "Feature",
+                "properties": {"height": t["height"]},
+                "geometry": {"type": "Polygon", "coordinates": [t["footprint"] + t["footprint"][:1]]},
+            }
+            for t in DOCS["city-single"]["threats"]["building"][:6]
+        ]
+    gj: dict = {"type": "FeatureCollection", "features": copy.deepcopy(feats)}  # mutated in place below
+    if feats is LONLAT_FEATS and draw(st.booleans()):  # a crs member: the right one, a wrong one, or hostile
+        gj["crs"] = draw(
+            st.one_of(
+                st.sampled_from(
+                    [
+                        {"type": "name", "properties": {"name": "urn:ogc:def:crs:OGC:1.3:CRS84"}},
+                        {"type": "name", "properties": {"name": "EPSG:32616"}},
+                        {"type": "name", "properties": {"name": "EPSG:4978"}},
+                    ]
+                ),
+                _VALUES,
+            )
+        )
     for _ in range(draw(st.integers(1, 3))):
         paths = [p for p, _ in _paths(gj) if p]
         path = draw(st.sampled_from(paths))
@@ -339,10 +397,22 @@ def mutated_geojson(draw) -> bytes:
 
 @settings(max_examples=60, **SETTINGS)
 @given(gj=mutated_geojson())
-def test_fuzz_buildings_geojson(tmp_path_factory, gj):
+def test_fuzz_buildings_geojson(warm_cost, tmp_path_factory, gj):
     tmp = tmp_path_factory.mktemp("gj")
     (tmp / "city.geojson").write_bytes(gj)
     doc = copy.deepcopy(DOCS["city-single"])
+    doc["threats"]["buildings"] = "city.geojson"
+    _load_case(tmp, _to_toml(doc).encode())
+
+
+@pytest.mark.skipif(not LONLAT_FEATS, reason="needs pyproj (the geo extra)")
+@settings(max_examples=40, **SETTINGS)
+@given(gj=mutated_geojson(LONLAT_FEATS))
+def test_fuzz_buildings_geojson_lonlat(warm_cost, tmp_path_factory, gj):
+    """GeoJSON in WGS 84 longitude, latitude on a georeferenced map: projected through pyproj."""
+    tmp = tmp_path_factory.mktemp("gjll")
+    (tmp / "city.geojson").write_bytes(gj)
+    doc = copy.deepcopy(DOCS["jacksboro-lonlat"])
     doc["threats"]["buildings"] = "city.geojson"
     _load_case(tmp, _to_toml(doc).encode())
 

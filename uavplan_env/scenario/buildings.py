@@ -20,8 +20,18 @@ TOML (``[[threats.building]]``, one table per building; ``holes`` optional)::
 
 or a GeoJSON file of footprints (``threats.buildings = "city.geojson"``): a FeatureCollection whose
 features are Polygons or MultiPolygons (one building per polygon) with a number ``height`` in their
-properties; coordinates are the map's x, y (world units). Both may be given: the file's buildings come
-first. Saving a scenario writes every building inline, so a saved scenario needs no side file.
+properties. Its coordinates depend on the scenario:
+
+* a georeferenced scenario (``[map.georef]`` or ``[terrain] dem``): the file's CRS, WGS 84 longitude,
+  latitude in degrees (RFC 7946, the GeoJSON CRS) unless a ``crs`` member of the 2008 GeoJSON form
+  (``"crs": {"type": "name", "properties": {"name": "urn:ogc:def:crs:EPSG::32616"}}``, as GDAL writes
+  it) names another, geographic or projected; pyproj projects them into world x, y (metres from the
+  georef's origin);
+* a scenario without a georeference: the map's x, y (world units) as they are; a file with a ``crs``
+  member is refused there (nothing to project it onto).
+
+Both may be given: the file's buildings come first. Saving a scenario writes every building inline
+(world x, y), so a saved scenario needs no side file.
 
 Every bad building raises one :class:`ScenarioError` naming it (``buildings[i] (TOML
 threats.building[i])``, or the GeoJSON feature) and what is allowed: shapely's validity check refuses a
@@ -51,8 +61,9 @@ from uavplan_env.scenario.fields import (
     readonly,
     shorten,
 )
+from uavplan_env.scenario.geo import LONLAT_CRS, MAX_CRS_CHARS, Georef, project_xy
 
-__all__ = ["Buildings", "inside_rings", "read_geojson"]
+__all__ = ["Buildings", "inside_rings", "project", "read_geojson"]
 
 
 def _ring(name: str, value: Any) -> np.ndarray:
@@ -221,10 +232,13 @@ def inside_rings(px: np.ndarray, py: np.ndarray, edges: np.ndarray) -> np.ndarra
     return np.asarray((np.sum(straddle & (qx < xc), axis=-1) % 2) == 1)
 
 
-def read_geojson(path: str, name: str = "buildings") -> list[dict[str, Any]]:
+def read_geojson(path: str, name: str = "buildings", georef: Georef | None = None) -> list[dict[str, Any]]:
     """The building tables of a GeoJSON file (a FeatureCollection of Polygon / MultiPolygon features
     with a number ``height`` property), in file order; validated by :meth:`Buildings.from_tables`.
-    The file's kind and size are checked before it is read (``LIMITS["geojson_bytes"]``)."""
+    With ``georef`` the coordinates are in the file's CRS (WGS 84 lon/lat unless a ``crs`` member
+    names another) and come back projected into world x, y (pyproj); without one they are world x, y
+    and a file naming a CRS is refused (module docstring). The file's kind and size are checked before
+    it is read (``LIMITS["geojson_bytes"]``)."""
     check_regular_file(name, path, LIMITS["geojson_bytes"])
     allowed = "a GeoJSON FeatureCollection of Polygon/MultiPolygon features with a number 'height' property"
     try:
@@ -261,12 +275,61 @@ def read_geojson(path: str, name: str = "buildings") -> list[dict[str, Any]]:
             # GeoJSON positions may carry a third number (altitude): only x, y are read
             rings = [[p[:2] if is_sequence(p) else p for p in r] if is_sequence(r) else r for r in poly]
             tables.append({"footprint": rings[0], "height": h, "holes": rings[1:]})
-    return tables
+    crs = _file_crs(doc, name)
+    if georef is None:
+        if crs is not None:
+            raise field_error(
+                f"{name} crs",
+                f"the file names the CRS {shorten(crs)} but the scenario has no georeference to project it onto",
+                "a georeferenced scenario ([map.georef] or [terrain] dem), or a file without a 'crs' member "
+                "whose coordinates are the map's x, y",
+            )
+        return tables
+    return project(Buildings.from_tables(tables, name), georef, crs or LONLAT_CRS, name).to_tables()
 
 
-def load_buildings(inline: Any, file: Any, base_dir: Path | None) -> Buildings:
+def _file_crs(doc: dict[str, Any], name: str) -> str | None:
+    """The CRS a GeoJSON document names in its 2008-style ``crs`` member
+    (``{"type": "name", "properties": {"name": ...}}``), or None (RFC 7946: WGS 84 lon/lat)."""
+    if "crs" not in doc:
+        return None
+    c = doc["crs"]
+    props = c.get("properties") if isinstance(c, dict) else None
+    crs = props.get("name") if isinstance(props, dict) else None
+    if not (isinstance(c, dict) and c.get("type") == "name" and isinstance(crs, str) and 0 < len(crs) <= MAX_CRS_CHARS):
+        raise field_error(
+            f"{name} crs",
+            f"got {shorten(c)}",
+            'a named CRS {"type": "name", "properties": {"name": "urn:ogc:def:crs:EPSG::32616"}}, or no crs '
+            "member (WGS 84 longitude, latitude)",
+        )
+    return crs
+
+
+def project(buildings: Buildings, georef: Georef, crs: str, name: str = "buildings") -> Buildings:
+    """``buildings`` whose footprints are in ``crs`` (longitude, latitude for a geographic CRS),
+    projected into the world x, y of ``georef`` by pyproj (one batched transform); heights unchanged.
+    A vertex that is not a longitude, latitude or does not project is one ScenarioError naming the
+    building (``name[i].footprint``); the result is validated again (:meth:`Buildings.from_tables`)."""
+    if not len(buildings):
+        return buildings
+    rings = [r for b in buildings.footprints for r in b]
+    counts = np.array([len(r) for r in rings])
+    owner = np.repeat(np.arange(len(buildings)), [sum(len(r) for r in b) for b in buildings.footprints])
+    world = project_xy(georef, crs, np.concatenate(rings), name, lambda k: f"{name}[{owner[k]}].footprint vertex")
+    parts = np.split(world, np.cumsum(counts)[:-1])
+    tables, i = [], 0
+    for b, h in zip(buildings.footprints, buildings.heights, strict=True):
+        mine = parts[i : i + len(b)]
+        i += len(b)
+        tables.append({"footprint": mine[0].tolist(), "height": float(h), "holes": [r.tolist() for r in mine[1:]]})
+    return Buildings.from_tables(tables, name)
+
+
+def load_buildings(inline: Any, file: Any, base_dir: Path | None, georef: Georef | None = None) -> Buildings:
     """The buildings of a TOML document: ``threats.buildings`` (a GeoJSON path, resolved from
-    ``base_dir``) first, then the ``[[threats.building]]`` tables."""
+    ``base_dir``; projected through ``georef`` when the scenario has one) first, then the
+    ``[[threats.building]]`` tables (world x, y)."""
     from_file = Buildings()
     if file is not None:
         if not isinstance(file, str) or not file or len(file) > LIMITS["path"] or "\0" in file:
@@ -277,7 +340,7 @@ def load_buildings(inline: Any, file: Any, base_dir: Path | None) -> Buildings:
         p = Path(file)
         if not p.is_absolute() and base_dir is not None:
             p = base_dir / p
-        from_file = Buildings.from_tables(read_geojson(str(p), "threats.buildings"), "threats.buildings")
+        from_file = Buildings.from_tables(read_geojson(str(p), "threats.buildings", georef), "threats.buildings")
     if inline is None:
         return from_file
     return from_file + Buildings.from_tables(inline, "buildings", offset=len(from_file))

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -45,12 +45,15 @@ if TYPE_CHECKING:  # the scenario holds a Georef; this module only reads the sce
 
 __all__ = [
     "GEO_EXTRA",
+    "LONLAT_CRS",
     "UNITS",
     "Georef",
     "check_crs",
     "from_lonlat",
     "metric_penalty",
+    "project_xy",
     "scenario_frame",
+    "source_crs",
     "to_lonlat",
     "utm_crs",
 ]
@@ -61,6 +64,8 @@ UNITS = ("unit", "m")
 GEO_EXTRA = "pip install 'uavplan[geo]'"
 #: the longest CRS text accepted (an EPSG code, a PROJ string or a WKT2 string)
 MAX_CRS_CHARS = 8192
+#: WGS 84 longitude, latitude (degrees): the CRS of GeoJSON (RFC 7946) and of ``start_lonlat``
+LONLAT_CRS = "EPSG:4326"
 
 
 def _pyproj(what: str) -> Any:
@@ -139,11 +144,15 @@ class Georef:
 
 
 @functools.lru_cache(maxsize=16)
-def _transformer(crs: str, inverse: bool) -> Any:
+def _transformer(src: str, dst: str) -> Any:
     pyproj = _pyproj("to_lonlat/from_lonlat")
-    c = check_crs("map.georef.crs", crs)
-    src, dst = (pyproj.CRS.from_epsg(4326), c) if inverse else (c, pyproj.CRS.from_epsg(4326))
     return pyproj.Transformer.from_crs(src, dst, always_xy=True)  # x = easting / longitude first
+
+
+def _lonlat_transformer(crs: str, inverse: bool) -> Any:
+    """WGS 84 lon/lat -> ``crs`` (``inverse``) or back; ``crs`` checked as a projected CRS in metres."""
+    check_crs("map.georef.crs", crs)
+    return _transformer(LONLAT_CRS, crs) if inverse else _transformer(crs, LONLAT_CRS)
 
 
 def _points(name: str, value: ArrayLike) -> np.ndarray:
@@ -157,7 +166,8 @@ def to_lonlat(georef: Georef, xyz: ArrayLike) -> np.ndarray:
     """World points ``xyz`` (..., 3) in metres -> (..., 3) WGS 84 longitude, latitude (degrees),
     altitude (z unchanged). Needs pyproj (``pip install 'uavplan[geo]'``)."""
     p = _points("xyz", xyz)
-    lon, lat = _transformer(georef.crs, False).transform(p[..., 0] + georef.origin[0], p[..., 1] + georef.origin[1])
+    t = _lonlat_transformer(georef.crs, False)
+    lon, lat = t.transform(p[..., 0] + georef.origin[0], p[..., 1] + georef.origin[1])
     return np.stack([np.asarray(lon, dtype=np.float64), np.asarray(lat, dtype=np.float64), p[..., 2]], axis=-1)
 
 
@@ -165,10 +175,62 @@ def from_lonlat(georef: Georef, lonlatalt: ArrayLike) -> np.ndarray:
     """WGS 84 longitude, latitude (degrees), altitude (..., 3) -> world points (..., 3) in metres
     (the inverse of :func:`to_lonlat`). Needs pyproj."""
     p = _points("lonlatalt", lonlatalt)
-    e, n = _transformer(georef.crs, True).transform(p[..., 0], p[..., 1])
+    e, n = _lonlat_transformer(georef.crs, True).transform(p[..., 0], p[..., 1])
     x = np.asarray(e, dtype=np.float64) - georef.origin[0]
     y = np.asarray(n, dtype=np.float64) - georef.origin[1]
     return np.stack([x, y, p[..., 2]], axis=-1)
+
+
+def source_crs(name: str, crs: Any) -> Any:
+    """The ``pyproj.CRS`` of coordinates given in ``crs`` (a geographic CRS in degrees, e.g.
+    ``"EPSG:4326"``, or a projected one), else one ScenarioError naming ``name``. Needs pyproj."""
+    pyproj = _pyproj(name)
+    allowed = "a geographic or projected CRS that pyproj accepts, e.g. 'EPSG:4326' or 'urn:ogc:def:crs:EPSG::32616'"
+    if not isinstance(crs, str) or not crs.strip() or len(crs) > MAX_CRS_CHARS or "\0" in crs:
+        raise field_error(name, f"expected a CRS name, got {shorten(crs)}", f"{allowed}, <= {MAX_CRS_CHARS} chars")
+    try:
+        c = pyproj.CRS.from_user_input(crs)
+    except pyproj.exceptions.CRSError as exc:
+        raise field_error(name, f"pyproj does not accept {shorten(crs)} ({shorten(str(exc), 120)})", allowed) from None
+    if not (c.is_geographic or c.is_projected):
+        raise field_error(name, f"{c.name!r} is neither geographic nor projected", allowed)
+    return c
+
+
+def project_xy(
+    georef: Georef, crs: str, xy: ArrayLike, name: str, field_of: Callable[[int], str] | None = None
+) -> np.ndarray:
+    """Horizontal positions ``xy`` (k, 2) given in ``crs`` (longitude, latitude in degrees for a
+    geographic CRS: the axis order of GeoJSON) -> world x, y (k, 2) metres of ``georef``, through
+    pyproj. A geographic position outside lon [-180, 180], lat [-90, 90], or one pyproj cannot
+    project, is one ScenarioError naming ``field_of(k)`` (default ``name[k]``); a CRS pyproj does
+    not accept names ``name``. Needs pyproj."""
+    src = source_crs(f"{name} crs", crs)
+    check_crs("map.georef.crs", georef.crs)
+    at = field_of or (lambda k: f"{name}[{k}]")
+    p = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    if src.is_geographic:
+        bad = ~((np.abs(p[:, 0]) <= 180.0) & (np.abs(p[:, 1]) <= 90.0))
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise field_error(
+                at(k),
+                f"({p[k, 0]:g}, {p[k, 1]:g}) is not a longitude, latitude in degrees",
+                f"longitude in [-180, 180], latitude in [-90, 90] ({src.name})",
+            )
+    e, n = _transformer(src.srs, georef.crs).transform(p[:, 0], p[:, 1])
+    x = np.asarray(e, dtype=np.float64) - georef.origin[0]
+    y = np.asarray(n, dtype=np.float64) - georef.origin[1]
+    out = np.stack([x, y], axis=-1)
+    lost = ~(np.isfinite(out).all(axis=1) & (np.abs(out) <= MAX_ABS).all(axis=1))
+    if lost.any():
+        k = int(np.argmax(lost))
+        raise field_error(
+            at(k),
+            f"({p[k, 0]:g}, {p[k, 1]:g}) in {src.name} does not project into {georef.crs} within the world's range",
+            f"a position inside the area of use of both CRSs (world |x|, |y| <= {MAX_ABS:g})",
+        )
+    return out
 
 
 def utm_crs(lon: float, lat: float) -> str:

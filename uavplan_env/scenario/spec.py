@@ -38,6 +38,7 @@ TOML layout (every key but ``map`` and ``[[uav]]`` is optional; defaults in :dat
                buildings = "city.geojson"                                 # optional footprints file
     [[threats.building]]  footprint = [[x, y], ...]   height = h          # one table per building
     [[uav]]    start = [x, y, z]   goal = [x, y, z]                       # one table per UAV
+               start_lonlat = [lon, lat, agl]   goal_lonlat = [...]       # or these, with a georeference
                speed = 1.5   theta_max_deg = 40.0   climb_max_deg = 30.0   # optional, the UAV's own
     [path]     n_waypoints = 10   n_samples = 100   theta_max_deg = 60.0   climb_max_deg = 45.0
                min_clearance = 3.0
@@ -90,7 +91,7 @@ from uavplan_env.scenario.fields import as_table as _as_table
 from uavplan_env.scenario.fields import field_error as _err
 from uavplan_env.scenario.fields import is_sequence as _is_sequence
 from uavplan_env.scenario.fields import shorten as _short
-from uavplan_env.scenario.geo import UNITS, Georef, metric_penalty
+from uavplan_env.scenario.geo import LONLAT_CRS, UNITS, Georef, metric_penalty, project_xy
 from uavplan_env.scenario.terrain import HeightGrid, Terrain
 
 __all__ = [
@@ -540,6 +541,10 @@ class Scenario:
 # ---------------------------------------------------------------------- TOML
 _TABLES = {table: keys for table, keys in SCHEMA.items() if table != "uav"}  # the plain tables
 _UAV_REQUIRED = ("start", "goal")  # the other [[uav]] keys (UAV_SETTINGS) are optional, table by table
+#: a start or goal given as WGS 84 longitude, latitude (degrees) and metres above the ground there, in a
+#: georeferenced scenario instead of ``start`` / ``goal``; read into world x, y, z at load (saved as x, y, z)
+LONLAT_KEYS = ("start_lonlat", "goal_lonlat")
+LONLAT_ALLOWED = "[lon, lat, agl]: WGS 84 degrees and metres above the ground there (>= 0)"
 _TOP = {*TOP_LEVEL, *SCHEMA}
 
 
@@ -617,7 +622,7 @@ def scenario_from_dict(doc: dict[str, Any], base_dir: Path | None = None) -> Sce
             cast(Any, str(p)), cast(Any, tuple(extent) if isinstance(extent, list) else extent), source=grid
         )
     if inline_buildings is not None or buildings_file is not None:
-        kw["buildings"] = load_buildings(inline_buildings, buildings_file, base_dir)
+        kw["buildings"] = load_buildings(inline_buildings, buildings_file, base_dir, kw.get("georef"))
     uavs = doc["uav"]
     if not isinstance(uavs, list) or not uavs:
         raise ScenarioError(
@@ -628,23 +633,80 @@ def scenario_from_dict(doc: dict[str, Any], base_dir: Path | None = None) -> Sce
             f"uav: {len(uavs)} [[uav]] tables; allowed: at most {LIMITS['starts']} UAVs (LIMITS['starts'])"
         )
     per_uav = SCHEMA["uav"]  # TOML key -> field; a [[uav]] table holds one row of each
-    allowed = ", ".join(per_uav)
+    allowed = ", ".join([*per_uav, *LONLAT_KEYS])
     rows: dict[str, list[Any]] = {name: [] for name in per_uav.values()}
+    lonlat: list[tuple[str, str, int, Any]] = []  # (TOML key, field, UAV, value) of start_lonlat / goal_lonlat
     for i, u in enumerate(uavs):
         if not isinstance(u, dict):
             raise ScenarioError(f"uav[{i}]: expected a table; allowed keys: {allowed}")
-        bad = sorted(set(u) - set(per_uav))
+        bad = sorted(set(u) - set(per_uav) - set(LONLAT_KEYS))
         if bad:
             raise ScenarioError(f"uav[{i}]: unknown key(s) {_short(bad, 200)}; allowed: {allowed}")
         for k, name in per_uav.items():
-            if k in _UAV_REQUIRED and k not in u:
-                raise ScenarioError(f"uav[{i}].{k}: missing; allowed: [x, y, z] inside the map")
+            ll = f"{k}_lonlat"
+            if ll in LONLAT_KEYS and ll in u:
+                if k in u:
+                    raise ScenarioError(
+                        f"uav[{i}]: both {k} and {ll}; allowed: one of {k} = [x, y, z] or {ll} = [lon, lat, agl]"
+                    )
+                lonlat.append((ll, name, i, u[ll]))
+            elif k in _UAV_REQUIRED and k not in u:
+                raise ScenarioError(
+                    f"uav[{i}].{k}: missing; allowed: {k} = [x, y, z] inside the map, or {ll} = [lon, lat, agl] "
+                    "in a georeferenced scenario"
+                )
             rows[name].append(u.get(k))  # an own setting not given: None, the fleet-wide value
+    if lonlat:
+        _resolve_lonlat(lonlat, kw, rows)
     for name in [n for k, n in per_uav.items() if k in UAV_SETTINGS]:
         if all(v is None for v in rows[name]):  # no UAV gives its own: the default
             del rows[name]
     kw.update(rows)
     return Scenario(**kw)
+
+
+def _resolve_lonlat(entries: list[tuple[str, str, int, Any]], kw: dict[str, Any], rows: dict[str, list[Any]]) -> None:
+    """Put each ``start_lonlat`` / ``goal_lonlat`` = [lon, lat, agl] into ``rows`` as world [x, y, z]:
+    x, y through the georeference (pyproj, one batched call), z = the ground there + agl."""
+    georef = kw.get("georef")
+    if georef is None:
+        key, _, i, _ = entries[0]
+        raise _err(
+            f"uav[{i}].{key}",
+            "the scenario has no georeference to place a longitude, latitude on",
+            "[map.georef] or [terrain] dem with it, or start/goal = [x, y, z] in world coordinates",
+        )
+    points = []
+    for key, _, i, v in entries:
+        nm = f"uav[{i}].{key}"
+        if not _is_sequence(v) or len(v) != 3:
+            raise _err(nm, f"expected [lon, lat, agl], got {_short(v)}", LONLAT_ALLOWED)
+        points.append(
+            [
+                _as_float(f"{nm}[0] (longitude)", v[0], -180.0, 180.0),
+                _as_float(f"{nm}[1] (latitude)", v[1], -90.0, 90.0),
+                _as_float(f"{nm}[2] (metres above ground)", v[2], 0.0, MAX_ABS),
+            ]
+        )
+    p = np.array(points, dtype=np.float64)
+    xy = project_xy(georef, LONLAT_CRS, p[:, :2], "uav", lambda k: f"uav[{entries[k][2]}].{entries[k][0]}")
+    xr, yr = (_as_range(f, kw.get(f, (0.0, 100.0))) for f in ("x_range", "y_range"))
+    for k, (key, _, i, _) in enumerate(entries):
+        if not (xr[0] <= xy[k, 0] <= xr[1] and yr[0] <= xy[k, 1] <= yr[1]):
+            raise _err(
+                f"uav[{i}].{key}",
+                f"({p[k, 0]:g}, {p[k, 1]:g}) lies at x = {xy[k, 0]:.1f}, y = {xy[k, 1]:.1f}, outside the map",
+                f"a longitude, latitude inside the map x in [{xr[0]:g}, {xr[1]:g}], y in [{yr[0]:g}, {yr[1]:g}]",
+            )
+    peaks = _as_table("peaks", kw.get("peaks", np.zeros((0, 5))), 5, _ARRAY_FIELDS["peaks"][1])
+    consts = [
+        _as_float(f"terrain_constants[{k}]", c, -MAX_ABS, MAX_ABS)
+        for k, c in zip(TERRAIN_KEYS, kw["terrain_constants"], strict=True)
+    ]
+    combine = _as_choice("terrain_combine", kw.get("terrain_combine", DEFAULTS["terrain_combine"]), _COMBINES)
+    ground = Terrain(consts, peaks, combine, kw.get("height_grid")).height(xy[:, 0], xy[:, 1])
+    for k, (_, name, i, _) in enumerate(entries):
+        rows[name][i] = [float(xy[k, 0]), float(xy[k, 1]), float(ground[k] + p[k, 2])]
 
 
 def _from_dem(
