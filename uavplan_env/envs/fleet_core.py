@@ -40,6 +40,7 @@ from uavplan_env.cost import TERMS
 from uavplan_env.envs import _common as C
 from uavplan_env.envs.config import EnvConfig, EnvConfigError, check_flag
 from uavplan_env.envs.core import OneShotDecoder, SequentialPlanner
+from uavplan_env.envs.fleet_obs import fleet_core
 from uavplan_env.envs.fleet_size import FleetSize
 from uavplan_env.envs.info import TERM_KEYS, reason_codes
 from uavplan_env.envs.observation import observation_bounds
@@ -141,14 +142,9 @@ class FleetWorld:
         ``(b,)``; ``active`` ``(b, M)`` bool (``fleet_size``): absent UAVs read zeros and are absent
         to their teammates."""
         b, m = pos.shape[0], self.n_uav
-        flat = pos.reshape(b * m, 3)
-        others = pos[:, self.others].reshape(b * m, m - 1, 3)
-        core = self.builder.build(
-            flat,
-            np.tile(self.goals, (b, 1)),
-            np.repeat(np.asarray(frac, dtype=np.float64), m),
-            others,
-        ).reshape(b, m, -1)
+        core = fleet_core(
+            self.builder, pos, self.goals, np.broadcast_to(np.asarray(frac, dtype=np.float64), (b,)), self.others
+        )
         cfg = self.config
         flags = has_flags(cfg)
         if not flags and not cfg.agent_id:
@@ -156,7 +152,7 @@ class FleetWorld:
         parts = [core]
         if flags:
             if cfg.teammate_radius is not None:
-                d = others.reshape(b, m, m - 1, 3) - pos[:, :, None, :]
+                d = pos[:, self.others] - pos[:, :, None, :]
                 visible = np.einsum("bmjk,bmjk->bmj", d, d) <= cfg.teammate_radius**2  # (b, M, M-1)
             else:
                 visible = np.ones((b, m, m - 1), dtype=np.bool_)
