@@ -15,6 +15,20 @@ copies:
 and the share of the recorded samples that the terrain bound table proves clear (their exact
 height is skipped). One thread (numba, torch and BLAS pools).
 
+What a step must compute. Each step re-scores every UAV's *completed* path (the placed waypoints,
+then the straight line to the goal), because the reward is the drop of that path's cost. The
+script measures how much of that work a step could take over from the copy's previous step
+(consecutive steps of one episode):
+
+* the spline spans whose four control points did not change (the cubic B-spline's local support:
+  the dense spline of those spans is the same), the most an incremental dense spline could reuse;
+* the arc-length samples that did not change (bit for bit): every term and check (terrain, threats,
+  turns, climb, the shared clock and the pair separation) reads only the samples, so a sample
+  that moves must be scored again. Placing waypoint k moves the rest of the path, hence its
+  length, hence every sample of the arc-length spacing;
+
+and the fleet-level stages of the kernel (the shared clock and the pair separation) timed alone.
+
     .venv/bin/python scripts/profile_fleet_step.py [--num-envs 64] [--scenario paper-three] [--rounds 5]
 """
 
@@ -28,6 +42,7 @@ from typing import Any
 import numba
 import numpy as np
 import threadpoolctl
+from numba import njit
 
 from uavplan_env import _kernels
 from uavplan_env.envs.fleet_vector import FleetVectorEnv
@@ -119,6 +134,63 @@ def main() -> None:
         f"(clear of min_clearance in fact: {(S[..., 2] - cs.min_clearance > ground).mean():.1%})"
     )
     print(f"  env-steps/s at that CPU time: {n / rows['env step (step_arrays)'] * 1e6:,.0f}")
+    step_us = rows["env step (step_arrays)"]
+    print(
+        f"  the full-path cost call is {rows['  PathCost call'] / step_us:.1%} of the step, its kernel "
+        f"{rows['    numba kernel (raw_numba)'] / step_us:.1%}, the env layer {rows['  env layer (cost cached)'] / step_us:.1%}"
+    )
+    spans, same = reuse(C, list(S.reshape(len(recorded), n, *S.shape[1:])), env.episode_length)
+    print(
+        f"  what a step could reuse from the copy's previous step: spline spans with unchanged control points "
+        f"{spans:.1%}, arc-length samples unchanged {same:.1%}"
+    )
+    if env.n_uav > 1:
+        seg = np.sqrt((np.diff(S, axis=2) ** 2).sum(-1))
+        fleet = fleet_stages(S, seg, cs)
+        us = cpu_us(lambda: fleet_stages(S, seg, cs), a.rounds, a.seconds) / S.shape[0] * n
+        print(
+            f"  fleet-level stages alone (shared clock + pair separation): {us / 1e3:.2f} ms per step, "
+            f"{us / rows['    numba kernel (raw_numba)']:.1%} of the kernel ({fleet:.1%} of the pairs too close)"
+        )
+
+
+def reuse(C: list[np.ndarray], S: list[np.ndarray], K: int) -> tuple[float, float]:
+    """Over consecutive steps of one episode (the copies step in lockstep from the reset, so calls
+    ``t - 1`` and ``t`` share an episode unless ``t`` is a multiple of ``K``), the share of spline
+    spans whose 4 control points are unchanged and of arc-length samples that are bit-identical;
+    ``C`` and ``S`` per call: (n, M, n_control, 3) and (n, M, n_samples, 3)."""
+    spans, samples = [], []
+    for t in range(1, len(C)):
+        if t % K == 0:  # a new episode
+            continue
+        eq = (C[t - 1] == C[t]).all(axis=-1)  # (n, M, n_control)
+        spans.append(np.lib.stride_tricks.sliding_window_view(eq, 4, axis=-1).all(axis=-1).mean())
+        samples.append((S[t - 1] == S[t]).all(axis=-1).mean())
+    return float(np.mean(spans)), float(np.mean(samples))
+
+
+@njit(cache=False)
+def _fleet_stages(S, L, seg, cs, act, pos, pv, pd):  # noqa: ANN001, ANN202
+    bad = 0
+    for p in range(S.shape[0]):
+        _kernels.clock_positions(S[p], L[p], seg[p], cs.synchronous, cs.speed_ratio, act[p], pos)
+        _kernels.separation_terms(pos, cs.safe_separation, act[p], pv, pd, True)
+        for i in range(pv.shape[0]):
+            for j in range(i + 1, pv.shape[0]):
+                bad += pv[i, j]
+    return bad
+
+
+def fleet_stages(S: np.ndarray, seg: np.ndarray, cs: Any) -> float:
+    """Run the kernel's clock and separation stages on fleets' samples ``S`` (P, M, n, 3) with their
+    interval lengths ``seg`` (P, M, n - 1); returns the share of pairs closer than the safe separation."""
+    P, m = S.shape[:2]
+    L = seg.sum(axis=-1)
+    pos = np.empty(S.shape[1:])
+    pv = np.zeros((m, m), dtype=np.bool_)
+    pd = np.zeros((m, m))
+    bad = _fleet_stages(S, L, seg, cs, np.ones((P, m), dtype=np.bool_), pos, pv, pd)
+    return bad / (P * m * (m - 1) / 2)
 
 
 if __name__ == "__main__":
