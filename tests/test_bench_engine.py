@@ -58,11 +58,18 @@ HELP = "toy"
 def add_arguments(p):
     p.add_argument("--delay", type=float, default=0.0)
     p.add_argument("--fail-on", default="")
+    p.add_argument("--die-on", default="", help="the key of a run whose worker SIGKILLs itself (as the OOM killer)")
 
 
 def plan(args):
     algs = parse_names(args.algorithms, list(TOY_ALGS), "algorithm", list(TOY_ALGS))
-    opts = {"pop_size": args.pop_size, "iterations": args.iterations, "delay": args.delay, "fail_on": args.fail_on}
+    opts = {
+        "pop_size": args.pop_size,
+        "iterations": args.iterations,
+        "delay": args.delay,
+        "fail_on": args.fail_on,
+        "die_on": args.die_on,
+    }
     specs = make_specs(__name__, "toy", args.seed, ["sphere3", "sphere5"], algs, args.runs, opts)
     return Plan(specs, {**common_fingerprint(args), "algorithms": algs}, ["dim"])
 
@@ -70,6 +77,8 @@ def plan(args):
 def execute(spec: RunSpec) -> RunOutcome:
     if spec.options["fail_on"] == spec.key:
         raise RuntimeError("planned failure")
+    if spec.options.get("die_on") == spec.key:
+        os.kill(os.getpid(), signal.SIGKILL)  # only ever in a pool or Ray worker
     dim = int(spec.task.removeprefix("sphere"))
     opt = ToySearch(
         -5.0,

@@ -269,9 +269,21 @@ def test_ray_backend_starts_and_stops_its_own_local_ray(tmp_path):
 def local_ray():
     if importlib.util.find_spec("ray") is None:
         pytest.skip("ray is not installed")
+    import os
+
     import ray
 
-    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False)
+    # the raylet (and so every worker it starts) inherits the environment: let workers import the toy
+    # plug-in of tests/test_bench_engine.py as pool workers do (spawn passes sys.path on)
+    here, before = str(Path(__file__).resolve().parent), os.environ.get("PYTHONPATH")
+    os.environ["PYTHONPATH"] = os.pathsep.join([here, *([before] if before else [])])
+    try:
+        ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False)
+    finally:
+        if before is None:
+            os.environ.pop("PYTHONPATH")
+        else:
+            os.environ["PYTHONPATH"] = before
     yield ray
     ray.shutdown()
 
@@ -299,3 +311,26 @@ def test_ray_backend_gives_the_serial_numbers(tmp_path, local_ray):
     assert bench(*args, "--backend", "ray", "--out", str(tmp_path / "mr")) == 0
     assert stable(tmp_path / "ms") == stable(tmp_path / "mr")
     assert local_ray.is_initialized()  # the runner reused, and did not shut down, our Ray
+
+
+@pytest.mark.ray
+def test_a_dead_ray_worker_is_one_line_and_resume_finishes(tmp_path, local_ray, capfd):
+    """A Ray worker SIGKILLed under a run (as the out-of-memory killer would) ends the sweep with the
+    process pool's one line and exit 1, keeps the runs finished before it, and --resume completes it
+    with the serial numbers."""
+    import test_bench_engine as toy
+
+    from baselines.bench.runner import run_benchmark
+
+    out, ref = tmp_path / "o", tmp_path / "ref"
+    victim = toy.plan(toy.toy_args(out)).specs[5].key
+    capfd.readouterr()
+    assert run_benchmark(toy.toy_args(out, "--backend", "ray", "--workers", "2", "--die-on", victim)) == 1
+    err = capfd.readouterr().err.strip()
+    assert "Traceback" not in err and len(err.splitlines()) == 1, err  # was: Ray's WorkerCrashedError traceback
+    assert f"a worker process died (Ray WorkerCrashedError in run {victim})" in err and "--resume" in err, err
+    assert victim not in {r["key"] for r in read_results(out)} and len(read_results(out)) < 12
+    assert local_ray.is_initialized()  # a Ray we did not start stays up for the rerun
+    assert run_benchmark(toy.toy_args(out, "--backend", "ray", "--workers", "2", "--resume")) == 0
+    assert run_benchmark(toy.toy_args(ref, "--backend", "serial")) == 0
+    assert toy.stable_rows(out) == toy.stable_rows(ref)

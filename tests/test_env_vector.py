@@ -190,3 +190,58 @@ def test_vector_rgb_array_gives_one_frame_per_copy():
         assert f.dtype == np.uint8 and f.ndim == 3 and f.shape[2] == 3 and f.std() > 5
     with pytest.raises(ValueError, match="render_mode"):
         UAVPathVectorEnv(num_envs=2, render_mode="human")
+
+
+# ------------------------------------------------------------------ reset(seed=...) of the native vector envs
+@pytest.mark.parametrize("cls", [UAVPathVectorEnv, UAVPathOneShotVectorEnv])
+@pytest.mark.parametrize(
+    "seed,name,kind",
+    [
+        (-1, "seed", ue.ArgumentError),
+        (np.int64(-3), "seed", ue.ArgumentError),
+        (1.5, "seed", ue.ArgumentTypeError),
+        (True, "seed", ue.ArgumentTypeError),
+        (np.bool_(False), "seed", ue.ArgumentTypeError),
+        ("12", "seed", ue.ArgumentTypeError),
+        ({0: 1, 1: 2}, "seed", ue.ArgumentTypeError),
+        (np.zeros((2, 1), dtype=int), "seed", ue.ArgumentTypeError),
+        ([0], "seed", ue.ArgumentError),  # wrong length (num_envs=2)
+        ([0, 1, 2], "seed", ue.ArgumentError),
+        ([0, -1], "seed[1]", ue.ArgumentError),
+        ([0, 1.5], "seed[1]", ue.ArgumentTypeError),
+        ([True, 0], "seed[0]", ue.ArgumentTypeError),
+        ([0, "1"], "seed[1]", ue.ArgumentTypeError),
+        (np.array([0.0, 1.0]), "seed[0]", ue.ArgumentTypeError),
+    ],
+)
+def test_vector_reset_bad_seed_is_one_named_error(cls, seed, name, kind):
+    env = cls(2, n_waypoints=K)
+    with pytest.raises(kind) as exc:
+        env.reset(seed=seed)
+    msg = str(exc.value)
+    assert msg.startswith(f"{name}:") and "\n" not in msg, msg
+    assert "allowed" in msg or "num_envs=2 entries" in msg, msg
+    env.reset(seed=0)  # the env is still usable
+
+
+@pytest.mark.parametrize("env_id", ["uavplan/UAVPath-v0", "uavplan/UAVPathOneShot-v0"])
+def test_vector_reset_takes_every_valid_seed_as_sync_does(env_id):
+    """Huge ints (SeedSequence takes any int >= 0), numpy ints, None entries, tuples and 1-D integer arrays
+    give the same copies as SyncVectorEnv reset with the same Python ints."""
+    native, sync = make_pair(env_id, "NextStep", n_waypoints=K, randomize=True)
+    for seed, plain in [
+        (2**70, 2**70),
+        (np.uint64(2**64 - 1), 2**64 - 1),
+        ([np.int64(5), 10**30, 7], [5, 10**30, 7]),
+        ((1, 2, 3), [1, 2, 3]),
+        (np.array([4, 5, 6]), [4, 5, 6]),
+    ]:
+        o1, _ = native.reset(seed=seed)
+        o2, _ = sync.reset(seed=plain)
+        np.testing.assert_array_equal(o1, o2)
+    o1, _ = native.reset(seed=[None, 9, None])  # a None entry keeps that copy's generator running
+    assert np.isfinite(o1).all()
+    a, _ = native.reset(seed=[3, 4, 5])
+    b, _ = native.reset(seed=[3, 4, 6])
+    np.testing.assert_array_equal(a[:2], b[:2])
+    assert not np.array_equal(a[2], b[2])  # the seed reaches the copy: randomized scenarios differ

@@ -705,6 +705,7 @@ def _api_cases() -> dict[str, tuple]:
 
     import optimizers
     from uavplan_env import multi_uav_v0
+    from uavplan_env.envs import UAVPathVectorEnv
     from uavplan_env.envs.fleet_vector import FleetVectorEnv
 
     sc = ue.load_scenario("paper-single")
@@ -770,6 +771,7 @@ def _api_cases() -> dict[str, tuple]:
         "UAVPathOneShot step": (lambda v: oneshot.step(v), "action"),
         "UAVPath reset seed": (lambda v: single.reset(seed=v), "seed"),
         "UAVPath reset options": (lambda v: single.reset(options=v), "options"),
+        "UAVPathVectorEnv reset seed": (lambda v: UAVPathVectorEnv(2).reset(seed=v), "seed"),
         "FleetVectorEnv step": (lambda v: fv.step(v), "actions"),
         "FleetVectorEnv step_arrays": (lambda v: fv.step_arrays(v), "actions"),
         "FleetVectorEnv reset seed": (lambda v: fv.reset(seed=v), "seed"),
@@ -792,7 +794,7 @@ _API_NAMES = [
     "PlanningProblem X", "PlanningProblem.decode", "PlanningProblem.encode", "PlanningProblem.evaluate",
     "minimize lower", "minimize upper", "minimize pop_size", "minimize max_evals", "minimize dim",
     "minimize objective", "create lower", "Optimizer.tell", "UAVPath step", "UAVPathOneShot step",
-    "UAVPath reset seed", "UAVPath reset options", "FleetVectorEnv step", "FleetVectorEnv step_arrays",
+    "UAVPath reset seed", "UAVPath reset options", "UAVPathVectorEnv reset seed", "FleetVectorEnv step", "FleetVectorEnv step_arrays",
     "FleetVectorEnv reset seed", "FleetVectorEnv reset options", "FleetVectorEnv num_envs",
     "FleetParallelEnv step", "FleetParallelEnv reset seed",
 ]  # fmt: skip

@@ -24,9 +24,19 @@ from typing import Any
 
 from baselines.bench.spec import BenchError, RunOutcome, RunSpec
 
-__all__ = ["BACKENDS", "execute_spec", "open_backend", "default_workers", "check_address"]
+__all__ = ["BACKENDS", "WorkerDiedError", "execute_spec", "open_backend", "default_workers", "check_address"]
 
 BACKENDS = ("serial", "process", "ray")
+
+#: Ray's errors for a task whose worker (or node) died under it, not for an exception of the run itself
+#: (that is a ``RayTaskError``): a SIGKILL, Ray's memory monitor, a lost node or raylet
+_RAY_DEATHS = ("WorkerCrashedError", "OutOfMemoryError", "NodeDiedError", "LocalRayletDiedError")
+
+
+class WorkerDiedError(RuntimeError):
+    """A worker died under a run (killed by a signal, the out-of-memory killer, a lost Ray node): not a
+    bug of the run. The process pool raises ``BrokenProcessPool`` for it, the Ray backend this; the
+    runner gives either one line and keeps the runs finished so far for ``--resume``."""
 
 
 def default_workers() -> int:
@@ -150,14 +160,17 @@ class _Ray:
                 # "local": always a fresh local instance, never a cluster someone started with `ray start`
                 ray.init(address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False)
             self.owned = True
+        # no retries: a run that killed its worker (out of memory) would most likely kill the next one too
         self.remote = ray.remote(num_cpus=1, max_retries=0)(execute_spec)
+        self.deaths = tuple(c for c in (getattr(ray.exceptions, n, None) for n in _RAY_DEATHS) if c is not None)
+        self.running: dict[Any, RunSpec] = {}
 
     def map(self, specs: Iterable[RunSpec]) -> Iterator[tuple[RunSpec, RunOutcome]]:
         ray = self.ray
         specs = list(specs)
         window = max(8 * self.workers, 16)
         it = iter(specs)
-        running: dict[Any, RunSpec] = {}
+        running = self.running  # what abort() cancels
 
         def submit(spec: RunSpec) -> None:
             running[self.remote.remote(spec)] = spec
@@ -172,7 +185,11 @@ class _Ray:
             ready, _ = ray.wait(refs, num_returns=len(refs), timeout=0)
             for ref in ready:
                 spec = running.pop(ref)
-                yield spec, ray.get(ref)
+                try:
+                    outcome = ray.get(ref)
+                except self.deaths as exc:
+                    raise WorkerDiedError(f"Ray {type(exc).__name__} in run {spec.key}") from None
+                yield spec, outcome
                 nxt = next(it, None)
                 if nxt is not None:
                     submit(nxt)
@@ -182,6 +199,14 @@ class _Ray:
             self.ray.shutdown()
 
     def abort(self) -> None:
+        """Interrupted or a worker died: cancel the runs still in flight (on a cluster we did not start,
+        they would otherwise run on unrecorded), then shut down a Ray we started."""
+        for ref in list(self.running):
+            try:
+                self.ray.cancel(ref, force=True)
+            except Exception:  # noqa: BLE001 - already finished or its worker already gone
+                pass
+        self.running.clear()
         self.close()
 
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from baselines.bench.backends import open_backend
+from baselines.bench.backends import WorkerDiedError, open_backend
 from baselines.bench.spec import BenchError, RunSpec, code_version, derive_seed, machine_state
 from baselines.bench.store import COMMON_COLUMNS, META, Store, read_results
 
@@ -219,11 +219,12 @@ def _sweep(name: str, backend: Any, store: Store, specs: list[RunSpec], pending:
         return 130
     except BenchError:
         raise
-    except BrokenProcessPool:  # a worker was killed (SIGKILL, the out-of-memory killer): not a bug of a run
+    except (BrokenProcessPool, WorkerDiedError) as exc:  # a worker was killed (SIGKILL, out of memory): not a run's bug
         bar.close()
         backend.abort()
+        where = f" ({exc})" if isinstance(exc, WorkerDiedError) else ""
         print(
-            f"uavplan bench {name}: a worker process died (killed by a signal, or out of memory); "
+            f"uavplan bench {name}: a worker process died{where} (killed by a signal, or out of memory); "
             f"{len(store.finished)} of {total} runs saved in {store.out}; rerun the same command with --resume to finish",
             file=sys.stderr,
         )

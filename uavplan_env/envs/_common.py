@@ -103,16 +103,17 @@ def check_reset_options(options: Any, allowed: tuple[str, ...], tolerated: tuple
     return {k: v for k, v in options.items() if k in allowed}
 
 
-def check_seed(seed: Any) -> int | None:
+def check_seed(seed: Any, name: str = "seed") -> int | None:
     """A reset's ``seed``: None or an int >= 0 (what ``gymnasium.utils.seeding.np_random`` takes),
-    else one ``ArgumentTypeError`` / ``ArgumentError`` naming it (Gymnasium's own text says "Seed
-    must be a python integer" for a numpy array of them too)."""
+    else one ``ArgumentTypeError`` / ``ArgumentError`` naming it (``name``, e.g. ``"seed[1]"`` for an
+    entry of a vector env's list; Gymnasium's own text says "Seed must be a python integer" for a
+    numpy integer too). No upper bound: ``numpy.random.SeedSequence`` takes any integer >= 0."""
     if seed is None:
         return None
     if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
-        raise ArgumentTypeError(f"seed: got {short(seed)} ({type(seed).__name__}); allowed: None or an integer >= 0")
+        raise ArgumentTypeError(f"{name}: got {short(seed)} ({type(seed).__name__}); allowed: None or an integer >= 0")
     if seed < 0:
-        raise ArgumentError(f"seed: got {seed}; allowed: None or an integer >= 0")
+        raise ArgumentError(f"{name}: got {seed}; allowed: None or an integer >= 0")
     return int(seed)
 
 

@@ -187,19 +187,29 @@ class _UAVVectorBase(VectorEnv):
         self._reset_group_rows(g, g.local(rows, rows.size == self.num_envs))
         self._obs[rows] = g.start_obs
 
+    def _seeds(self, seed: Any) -> list[int | None]:
+        """``reset``'s ``seed`` as one seed per copy: None, an int ``s >= 0`` (copy ``i`` gets ``s + i``,
+        as ``SyncVectorEnv``) or a list/tuple/1-D array of ``num_envs`` entries, each None or an int >= 0.
+        Anything else is one ``ArgumentTypeError`` / ``ArgumentError`` naming ``seed`` (or ``seed[i]``)."""
+        if seed is None or isinstance(seed, (int, np.integer, bool, np.bool_)):
+            s = C.check_seed(seed)
+            if s is None:
+                return [None] * self.num_envs
+            self._np_random, self._np_random_seed = seeding.np_random(s)
+            return [s + i for i in range(self.num_envs)]
+        allowed = f"None, an integer >= 0 or a list of num_envs={self.num_envs} such seeds"
+        if isinstance(seed, np.ndarray) and seed.ndim != 1:
+            raise C.ArgumentTypeError(f"seed: got an array of shape {seed.shape}; allowed: {allowed}")
+        if not isinstance(seed, (list, tuple, np.ndarray)):
+            raise C.ArgumentTypeError(f"seed: got {C.short(seed)} ({type(seed).__name__}); allowed: {allowed}")
+        if len(seed) != self.num_envs:
+            raise C.ArgumentError(f"seed: a list of seeds must have num_envs={self.num_envs} entries, got {len(seed)}")
+        return [C.check_seed(v, f"seed[{i}]") for i, v in enumerate(seed)]
+
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        seeds: list[int | None]
-        if seed is None:
-            seeds = [None] * self.num_envs
-        elif isinstance(seed, (int, np.integer)):
-            seeds = [int(seed) + i for i in range(self.num_envs)]
-            self._np_random, self._np_random_seed = seeding.np_random(int(seed))
-        else:
-            seeds = list(seed)
-            if len(seeds) != self.num_envs:
-                raise ValueError(f"seed: a list of seeds must have num_envs={self.num_envs} entries, got {len(seeds)}")
+        seeds = self._seeds(seed)
         options = C.check_reset_options(options, RESET_OPTIONS)
         mask = options.pop("reset_mask", None)
         if mask is None:
@@ -207,13 +217,13 @@ class _UAVVectorBase(VectorEnv):
         else:
             mask = np.asarray(mask)
             if mask.shape != (self.num_envs,) or mask.dtype != np.bool_ or not mask.any():
-                raise ValueError(
+                raise C.ArgumentError(
                     f"options['reset_mask'] must be a bool array of shape ({self.num_envs},) with a True entry"
                 )
             rows = np.flatnonzero(mask)
         scenario_option = options.get("scenario")
         if scenario_option is not None and not self.randomize and rows.size != self.num_envs:
-            raise ValueError("options['scenario'] applies to every copy; it cannot be combined with a reset_mask")
+            raise C.ArgumentError("options['scenario'] applies to every copy; it cannot be combined with a reset_mask")
         for i in rows:
             if seeds[i] is not None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
