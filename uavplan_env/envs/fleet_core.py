@@ -42,7 +42,7 @@ from uavplan_env.envs.config import EnvConfig, EnvConfigError, check_flag
 from uavplan_env.envs.core import OneShotDecoder, SequentialPlanner
 from uavplan_env.envs.fleet_obs import fleet_core
 from uavplan_env.envs.fleet_size import FleetSize
-from uavplan_env.envs.info import TERM_KEYS, reason_codes
+from uavplan_env.envs.info import TERM_KEYS, uav_reason_codes
 from uavplan_env.envs.observation import observation_bounds
 
 __all__ = ["FLAT_KEYS", "FleetWorld", "check_max_cycles", "check_one_shot", "fleet_observation_bounds"]
@@ -224,8 +224,7 @@ class FleetWorld:
         out: dict[str, Any] = {"cost": np.asarray(res.per_uav_total, dtype=np.float64).copy()}
         for t in TERMS:
             out[TERM_KEYS[t]] = np.asarray(res.per_uav_terms[t], dtype=np.float64).copy()
-        uav_reason = np.asarray(res.per_uav_reason, dtype=str)
-        uav_code = reason_codes(uav_reason)
+        uav_code = uav_reason_codes(res)
         out["feasible"] = per_copy(feasible)
         # the fleet's violated categories are its UAVs' (separation is in both UAVs of a pair); a
         # "non-finite" fleet has a "non-finite" UAV, which reason_codes refuses either way
@@ -239,7 +238,7 @@ class FleetWorld:
         if self.config.rich_info:
             out["cost_terms"] = {t: out[TERM_KEYS[t]].copy() for t in TERMS}
             out["reason"] = per_copy(np.asarray(res.reason, dtype=str))
-            out["uav_reason"] = uav_reason.copy()
+            out["uav_reason"] = np.asarray(res.per_uav_reason, dtype=str).copy()
         return out
 
 

@@ -42,7 +42,7 @@ from uavplan_env.cost import CATEGORIES, TERMS
 if TYPE_CHECKING:
     from uavplan_env.cost import CostResult
 
-__all__ = ["TERM_KEYS", "cost_info", "reason_code", "reason_codes", "reason_string", "reason_table"]
+__all__ = ["TERM_KEYS", "cost_info", "reason_code", "reason_codes", "reason_string", "reason_table", "uav_reason_codes"]
 
 #: the flat info key of each cost term
 TERM_KEYS = {t: f"cost_{t}" for t in TERMS}
@@ -68,6 +68,23 @@ def reason_codes(reasons: Any) -> np.ndarray:
     if bad.any():
         raise ValueError(f"unknown reason {str(flat[bad][0])!r}: not a '+'-join of {CATEGORIES}")
     return _ORDER[idx].astype(np.int64).reshape(r.shape)
+
+
+def uav_reason_codes(res: CostResult) -> np.ndarray:
+    """``reason_codes(res.per_uav_reason)`` (int64 ``(pop, n_uav)``) read from the cost's violation
+    flags ``res.violated`` (the bits the reason strings were made of) instead of parsed back from
+    the strings: the same codes, without a string search per UAV per step. A UAV whose reason is
+    "non-finite" (no category violated, a non-finite cost) has no code: the ValueError of
+    :func:`reason_codes`, as before."""
+    violated = res.violated
+    if set(violated) != set(CATEGORIES):  # a result without the flags: the strings
+        return reason_codes(res.per_uav_reason)
+    code = np.zeros(np.shape(res.per_uav_total), dtype=np.int64)
+    for bit, c in enumerate(CATEGORIES):
+        code |= np.asarray(violated[c], dtype=np.int64) << bit
+    if ((code == 0) & ~np.asarray(res.per_uav_feasible, dtype=np.bool_)).any():
+        return reason_codes(res.per_uav_reason)  # raises on the "non-finite" reason
+    return code
 
 
 def reason_code(reason: str) -> int:
