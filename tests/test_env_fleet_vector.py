@@ -162,3 +162,19 @@ def test_the_batched_env_is_exported_lazily_and_needs_no_pettingzoo():
         "ue.FleetVectorEnv(2).reset(); assert 'pettingzoo' not in sys.modules and 'torch' not in sys.modules"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_step_arrays_without_infos_steps_the_same():
+    a, b = (FleetVectorEnv(N, n_waypoints=K, fleet_size=(2, 3)) for _ in range(2))
+    a.reset(seed=5)
+    b.reset(seed=5)
+    rng = np.random.default_rng(5)
+    for _ in range(K + 1):  # through an autoreset
+        act = rng.uniform(-1, 1, (N, a.n_uav, 3))
+        full = a.step_arrays(act)
+        bare = b.step_arrays(act, infos=False)
+        for x, y in zip(full[:4], bare[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+        assert set(bare[4]) == {"mask"} | ({"final_obs", "final_mask"} & set(full[4]))
+        for key, v in bare[4].items():
+            np.testing.assert_array_equal(v, full[4][key])

@@ -184,7 +184,7 @@ class FleetTorchEnv(EnvBase):
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = tensordict.get((self.group, "action")).detach().cpu().numpy().astype(np.float64)
-        obs, reward, term, trunc, _ = self.fleet.step_arrays(action)
+        obs, reward, term, trunc, _ = self.fleet.step_arrays(action, infos=False)  # TorchRL reads no infos
         t = torch.from_numpy(term[:, None].copy())
         u = torch.from_numpy(np.asarray(trunc)[:, None].copy())
         r = torch.from_numpy(reward[..., None].astype(np.float32))

@@ -273,14 +273,17 @@ class FleetVectorEnv:
         truncs = {agent: truncated.copy() for agent in agents}
         return self._split(obs), rewards, terms, truncs, infos
 
-    def step_arrays(self, actions: Any) -> StepArrays:
+    def step_arrays(self, actions: Any, infos: bool = True) -> StepArrays:
         """The array form of :meth:`step` for batched clients: ``actions`` ``(num_envs, M, A)`` ->
         ``(obs (N, M, D), reward (N, M), terminated (N,), truncated (N,), info)`` with ``info`` the
         info arrays ``{key: (N, M)}`` (``waypoints`` ``(N, M, K, 3)``; under ``SameStep`` also
-        ``final_obs`` ``(N, M, D)``). ``obs`` is the env's own buffer: copy it to keep it."""
-        return self._step_joint(C.check_action(actions, (self.num_envs, self.n_uav, *self.action_shape), "actions"))
+        ``final_obs`` ``(N, M, D)``). ``obs`` is the env's own buffer: copy it to keep it.
+        ``infos=False``: a client that reads no infos (TorchRL's ``FleetTorchEnv``) skips building
+        them; ``info`` then holds only ``final_obs``, ``final_mask`` and ``mask`` where they apply."""
+        a = C.check_action(actions, (self.num_envs, self.n_uav, *self.action_shape), "actions")
+        return self._step_joint(a, infos)
 
-    def _step_joint(self, a: np.ndarray) -> StepArrays:
+    def _step_joint(self, a: np.ndarray, infos: bool = True) -> StepArrays:
         if not self._live.all():
             idle = np.flatnonzero(~self._live)
             raise C.NotResetError(
@@ -293,7 +296,7 @@ class FleetVectorEnv:
         truncated = (
             ~terminated & (step >= self.max_cycles) if self.max_cycles is not None else np.zeros_like(terminated)
         )
-        arrays = w.infos(res, step, flown, terminated)
+        arrays = w.infos(res, step, flown, terminated) if infos else {}
         ended = terminated | truncated
         self._obs = obs
         if ended.any():
