@@ -661,6 +661,7 @@ def run(args) -> int:
             f"{args.algorithm}: {b.get('planner_seconds', 0.0):.2f} s of planning, {nfev} evaluations of "
             f"refinement ({b['optimizer_seconds']:.2f} s); start {hyb['start']['total_cost']:.1f} -> "
             f"{final.total[0]:.1f}"
+            + (f" (race won by the {hyb['race']['starts'][hyb['race']['winner']]} start)" if "race" in hyb else "")
         )
     elif planned is None:
         say(f"{args.algorithm}: {nit} iterations, {nfev} evaluations, {seconds:.2f} s")
@@ -720,13 +721,13 @@ def _refine(args, sc, problem, say):
             margin=args.margin,
             seed=args.seed,
         )
-        W0 = planned.waypoints
+        starts = hybrid.hybrid_starts(problem, planned)  # the planner's path, then the straight segment
         record = {"planner": planner_name, "objective": args.objective, "planner_feasible": planned.feasible}
     else:
         optimizer_name = args.algorithm
-        W0 = args.start_waypoints
+        starts = hybrid.start_vector(problem, args.start_waypoints)[None]
         record = {"init_from": str(args.init_from)}
-    x0 = hybrid.start_vector(problem, W0)
+    x0 = starts[0]
     start_cost = problem.cost(problem.decode(x0))
     params = hybrid.refine_params(optimizer_name)
     bar = progress_bar(
@@ -742,7 +743,7 @@ def _refine(args, sc, problem, say):
     try:
         res = hybrid.refine(
             problem,
-            x0,
+            starts,
             optimizer_name,
             seed=args.seed,
             max_evals=max_evals,
@@ -761,6 +762,17 @@ def _refine(args, sc, problem, say):
                 "feasible": bool(start_cost.feasible[0]),
                 "reason": str(start_cost.reason[0]),
             },
+            **(
+                {
+                    "race": {
+                        "starts": ["planner", "straight"][: len(starts)],
+                        "winner": int(res.winner),
+                        "runs": res.race,
+                    }
+                }
+                if "race" in res and len(starts) > 1
+                else {}
+            ),
             "budget": {
                 **({"time_limit": args.time_limit, "planner_seconds": round(planned.seconds, 3)} if planned else {}),
                 "pop_size": args.pop_size,

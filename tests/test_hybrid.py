@@ -63,7 +63,7 @@ def test_refine_is_never_worse_than_its_start_and_is_reproducible(optimizer):
     r = runs[0]
     assert r.evaluations == 300 and r.planner_seconds > 0
     assert float(r.cost.total[0]) <= r.start_cost
-    np.testing.assert_allclose(r.start, np.clip(prob.encode(r.planned.waypoints)[0], prob.lower, prob.upper))
+    np.testing.assert_allclose(r.start, hybrid.plan_start(prob, r.planned))  # the race's first start
     np.testing.assert_array_equal(r.x, runs[1].x)  # A* is deterministic, the optimizer seeded
     assert r.feasible
 
@@ -82,6 +82,8 @@ def test_plan_cli_hybrid_charges_both_budgets_and_init_from_refines_it(tmp_path)
     assert r["evaluations"] == 400 and r["budget"]["evaluations_used"] == 400
     assert r["budget"]["planner_seconds"] > 0 and r["budget"]["optimizer_seconds"] > 0
     assert r["hybrid"]["planner"] == "astar" and r["hybrid"]["optimizer"] == "cmaes"
+    race = r["hybrid"]["race"]  # the planner's path raced against the straight segment
+    assert race["starts"] == ["planner", "straight"] and sum(run["evaluations"] for run in race["runs"]) == 400
     assert r["total_cost"] <= r["hybrid"]["start"]["total_cost"] and "polyline" in r
     again = ue.PathCost(sc)(np.array(r["waypoints"])[None])
     assert np.isclose(r["total_cost"], float(again.total[0]), rtol=1e-12)
@@ -92,6 +94,55 @@ def test_plan_cli_hybrid_charges_both_budgets_and_init_from_refines_it(tmp_path)
     assert r2["scenario"] == sc.name and r2["evaluations"] == 200
     assert r2["total_cost"] <= r["total_cost"] + 1e-9
     assert r2["hybrid"]["init_from"] == str(first)
+
+
+@pytest.mark.parametrize("encoding", ["corridor", "free"])
+def test_fit_encoded_recovers_a_path_of_the_encoding(encoding):
+    """A polyline that is the spline of a decision vector (densely sampled) is fitted back to that
+    vector; a straight polyline to the straight start."""
+    from uavplan_env.world import spline
+
+    sc = pillar_world()
+    prob = ue.PlanningProblem(sc, encoding=encoding)
+    rng = np.random.default_rng(0)
+    # a gentle detour (up to 8 units on a 100-unit map): monotone along the axis, like a planner's path
+    x = hybrid.straight_start(prob) + rng.uniform(-8.0, 8.0, prob.dim)
+    W = prob.decode(x)[0]
+    P = spline.smooth(np.concatenate([sc.starts[:, None], W, sc.goals[:, None]], axis=1), 4000)[0]
+    got = fit.fit_encoded(prob, [P])
+    if encoding == "corridor":  # the spline's own parameter is the axial fraction: the fit is exact
+        np.testing.assert_allclose(got, x, atol=1e-3)
+    else:  # the free encoding's parameters are chord lengths (not the spline's own): fit_waypoints' fit
+        from baselines.planners.base import fit_waypoints
+
+        np.testing.assert_allclose(got, prob.encode(fit_waypoints(sc, [P]))[0], atol=1e-6)
+    straight = fit.fit_encoded(prob, [np.stack([sc.starts[0], sc.goals[0]])])
+    np.testing.assert_allclose(straight, hybrid.straight_start(prob), atol=1e-7)
+
+
+def test_race_continues_the_better_start_and_spends_the_budget_exactly():
+    """Two starts of a shifted sphere: the one at the optimum wins, the budget is spent exactly, each
+    loser within its share, the result no worse than either start, and the same seed repeats it."""
+    lo, hi = np.zeros(6), np.ones(6)
+    opt = np.full(6, 0.3)
+
+    def f(X):
+        return np.sum((np.atleast_2d(X) - opt) ** 2, axis=1)
+
+    starts = np.stack([np.full(6, 0.95), opt + 0.01])
+    runs = [
+        hybrid.race(f, lo, hi, starts, "cmaes", seed=4, max_evals=900, pop_size=10, params={"sigma0": 0.05})
+        for _ in range(2)
+    ]
+    r = runs[0]
+    assert r.winner == 1 and r.nfev == 900 and r.fun <= min(f(starts))
+    assert r.race[0]["evaluations"] <= 300 and r.race[0]["start_cost"] == pytest.approx(f(starts)[0])
+    assert r.race[0]["probe_best"] > r.race[1]["probe_best"]
+    np.testing.assert_array_equal(r.x, runs[1].x)
+    one = hybrid.race(f, lo, hi, starts[:1], "cmaes", seed=4, max_evals=900, pop_size=10, params={"sigma0": 0.05})
+    assert one.nfev == 900 and one.winner == 0 and one.race[0]["probe_best"] is None
+    with pytest.raises(ValueError, match="probe_share"):
+        hybrid.race(f, lo, hi, starts, "cmaes", max_evals=900, probe_share=0.5)
 
 
 def test_plan_cli_hybrid_and_init_from_mistakes_are_one_line(tmp_path):

@@ -3,22 +3,21 @@ planner of :data:`baselines.planners.PLANNERS` with any name of ``optimizers.ava
 fit, encode, refine.
 
 1. The planner plans the fleet for its wall-time budget (``time_limit`` seconds per UAV).
-2. Its polylines are fitted to the scenario's waypoints (:func:`baselines.planners.base.fit_waypoints`).
-3. The fit is encoded as the problem's decision vector (:meth:`uavplan_env.PlanningProblem.encode`,
-   clipped to the box: the corridor projection of a waypoint near a map corner can fall just
-   outside its offset range) and handed to the optimizer as its start (``x0``).
-4. The optimizer refines it for its evaluation budget (``max_evals``). CMA-ES and pycma default to
-   a local search around the start: ``sigma0 = 0.05`` of the box and ``restarts = 0`` (a restart
-   would draw a uniform mean and forget the start, :mod:`optimizers.cmaes`); the population
-   algorithms take the start as one row of their first population.
+2. Its polylines are fitted in the problem's own encoding (:func:`plan_start`,
+   :func:`baselines.planners.fit.fit_encoded`): the planner's start.
+3. CMA-ES and pycma race that start against the straight segment (:func:`race`, :func:`hybrid_starts`):
+   each is refined for an equal share of ``max_evals`` (a third), then the better run continues for the
+   rest, its state kept. They default to a local search around each start: ``sigma0 = 0.05`` of the
+   box and ``restarts = 0`` (a restart would draw a uniform mean and forget the start,
+   :mod:`optimizers.cmaes`); the population algorithms take both starts as the first rows of their
+   first population.
 
-The result is the optimizer's best decision vector (never worse than the start: the start is
-evaluated), scored as the waypoint spline it decodes to. The charge is honest and kept apart:
-``planner_seconds`` of wall time for step 1, ``evaluations`` of the cost for step 4 (the fit and
-its encoding cost one evaluation, counted in it: the start is the optimizer's first row).
+The result is the best decision vector (never worse than a start: every start is evaluated), scored
+as the waypoint spline it decodes to. The charge is honest and kept apart: ``planner_seconds`` of
+wall time for step 1, ``evaluations`` of the cost for step 3 (every run of the race counted; the
+starts are the runs' first rows).
 
-``sigma0 = 0.05`` is measured (docs/planners.md, "Hybrids": 0.02, 0.05 and 0.1 on paper-single
-and dense-threats).
+``sigma0 = 0.05`` and the race are measured (docs/planners.md, "Hybrids"; ``scripts/hybrid_starts.py``).
 """
 
 from __future__ import annotations
@@ -33,10 +32,14 @@ __all__ = [
     "DEFAULT_SIGMA0",
     "HybridResult",
     "check_hybrid",
+    "hybrid_starts",
     "is_hybrid",
     "plan_hybrid",
+    "plan_start",
+    "race",
     "refine",
     "split_hybrid",
+    "straight_start",
 ]
 
 #: the step size (fraction of the box) of a CMA-ES refinement, unless the caller sets ``sigma0``
@@ -97,6 +100,166 @@ def start_vector(problem: Any, waypoints: np.ndarray) -> np.ndarray:
     return np.clip(x, problem.lower, problem.upper)
 
 
+def plan_start(problem: Any, planned: Any) -> np.ndarray:
+    """(dim,) the planner's path as ``problem``'s decision vector: in the corridor encoding the
+    polylines fitted in that encoding (:func:`baselines.planners.fit.fit_encoded`; the projection of
+    the free fit moved each waypoint to its station and broke feasible fits), in the free encoding
+    the planner's waypoint fit (repaired when it broke the polyline's verdict, :mod:`baselines.planners.fit`)."""
+    from baselines.planners import fit
+
+    if problem.encoding == "free":
+        return start_vector(problem, planned.waypoints)
+    return fit.fit_encoded(problem, planned.polylines)
+
+
+def straight_start(problem: Any) -> np.ndarray:
+    """(dim,) the straight start-goal segment of every UAV as ``problem``'s decision vector."""
+    return start_vector(problem, problem.straight_line())
+
+
+def hybrid_starts(problem: Any, planned: Any) -> np.ndarray:
+    """(k, dim) the starts a hybrid races: the planner's path (:func:`plan_start`) and the straight
+    segment (dropped when it is the same vector: a planner that found no path flies it)."""
+    a, b = plan_start(problem, planned), straight_start(problem)
+    same = np.allclose(a, b, rtol=0.0, atol=1e-9 * float(np.max(problem.upper - problem.lower)))
+    return a[None] if same else np.stack([a, b])
+
+
+class _RaceView:
+    """What ``callback`` sees during a race: ``nfev`` and ``nit`` over every candidate, ``best_f`` and
+    ``best_x`` the best of all, ``runs`` the candidates' optimizers."""
+
+    def __init__(self, runs: list[Any]) -> None:
+        self.runs = runs
+
+    @property
+    def nfev(self) -> int:
+        return sum(o.nfev for o in self.runs)
+
+    @property
+    def nit(self) -> int:
+        return sum(o.nit for o in self.runs)
+
+    @property
+    def best_f(self) -> float:
+        return min(o.best_f for o in self.runs)
+
+    @property
+    def best_x(self) -> np.ndarray | None:
+        return min(self.runs, key=lambda o: o.best_f).best_x
+
+
+def race(
+    objective: Any,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    starts: np.ndarray,
+    optimizer: str,
+    *,
+    seed: int = 0,
+    max_evals: int,
+    pop_size: int | None = None,
+    callback: Any = None,
+    params: dict[str, Any] | None = None,
+    probe_share: float | None = None,
+) -> Any:
+    """Refine each row of ``starts`` (k, dim) with its own ``optimizer`` run for ``probe_share *
+    max_evals`` evaluations (default ``1 / (k + 1)``: equal shares, and the winner one more; a run
+    stops at its last whole generation within its share), then continue only the run with the lowest
+    value (its state kept: mean, step size, covariance) for the rest of the budget. Exactly ``max_evals`` evaluations in all (unless the
+    winner ends on its own criteria); one start is a plain run. -> an ``optimizers.minimize``-style
+    result (``x``, ``fun`` the best of every run, ``nfev``, ``nit``, ``history``, ``history_nfev``,
+    ``seconds``, ``stop``, ``message``) with ``race``: per start its ``start_cost``, ``probe_best``
+    and ``evaluations``, and ``winner`` (the row index)."""
+    import time
+
+    from scipy.optimize import OptimizeResult
+
+    import optimizers
+
+    starts = np.clip(np.atleast_2d(np.asarray(starts, dtype=float)), lower, upper)
+    if probe_share is None and max_evals < 2 * (len(starts) + 1):
+        starts = starts[:1]  # too small a budget to share: the first start alone
+    k = len(starts)
+    share = 1.0 / (k + 1) if probe_share is None else float(probe_share)
+    probe = int(share * max_evals) if k > 1 else 0
+    if k > 1 and (probe < 1 or k * probe >= max_evals):
+        raise ValueError(f"probe_share: {share!r} leaves no budget to race {k} starts in {max_evals} evaluations")
+    t0 = time.perf_counter()
+    runs = [
+        optimizers.create(
+            optimizer,
+            lower,
+            upper,
+            pop_size=pop_size,
+            seed=seed,
+            max_evals=max_evals - (k - 1) * probe,
+            init=x,
+            **dict(params or {}),
+        )
+        for x in starts
+    ]
+    view = _RaceView(runs)
+    start_cost = [np.inf] * k
+    probe_best = [np.inf] * k
+    history: list[float] = []
+    history_nfev: list[int] = []
+    stopped = False
+
+    def step(i: int, limit: int | None) -> bool:
+        """One ask/tell of run ``i``; False (nothing evaluated) when ``limit``, its own evaluations, would be passed."""
+        nonlocal stopped
+        opt = runs[i]
+        X = opt.ask()
+        if limit is not None and opt.nfev + len(X) > limit:
+            return False
+        first, nit = opt.nfev == 0, opt.nit
+        f = np.asarray(objective(X), dtype=float)
+        if first:  # the start is the first row every optimizer evaluates (optimizers.base, "Starts")
+            start_cost[i] = float(f[0])
+        opt.tell(f)
+        if opt.nit > nit:
+            history.append(view.best_f)
+            history_nfev.append(view.nfev)
+            if callback is not None and callback(view):
+                stopped = True
+        return True
+
+    for i in range(k if k > 1 else 0):
+        while not stopped and not runs[i].done and step(i, probe):
+            pass
+        probe_best[i] = runs[i].best_f
+    winner = int(np.argmin(probe_best)) if k > 1 else 0
+    best = runs[winner]
+    # the losers' unspent probe evaluations go to the winner, so the race spends max_evals in all
+    best.max_evals = max_evals - sum(o.nfev for i, o in enumerate(runs) if i != winner)
+    while not stopped and not best.done:
+        step(winner, None)
+    top = min(runs, key=lambda o: o.best_f)
+    stop = "callback" if stopped else (best.stop or "max_iter")
+    message = {"callback": "stopped by callback", "max_evals": "evaluation budget spent"}.get(
+        stop, str(best.stop_reason)
+    )
+    return OptimizeResult(
+        x=None if top.best_x is None else top.best_x.copy(),
+        fun=float(top.best_f),
+        nfev=view.nfev,
+        nit=view.nit,
+        history=np.asarray(history, dtype=float),
+        history_nfev=np.asarray(history_nfev, dtype=np.int64),
+        seconds=time.perf_counter() - t0,
+        algorithm=best.name,
+        success=bool(np.isfinite(top.best_f)),
+        stop=stop,
+        message=message,
+        race=[
+            {"start_cost": start_cost[i], "probe_best": probe_best[i] if k > 1 else None, "evaluations": int(o.nfev)}
+            for i, o in enumerate(runs)
+        ],
+        winner=winner,
+    )
+
+
 def refine(
     problem: Any,
     x0: np.ndarray,
@@ -109,10 +272,27 @@ def refine(
     callback: Any = None,
     params: dict[str, Any] | None = None,
 ) -> Any:
-    """Refine the start ``x0`` (dim,) with ``optimizer`` on ``problem.objective``; returns
-    ``optimizers.minimize``'s result (``fun <= objective(x0)``)."""
+    """Refine the start ``x0`` (dim,), or the starts (k, dim), with ``optimizer`` on
+    ``problem.objective``; returns ``optimizers.minimize``'s result (``fun <= objective`` of every
+    start). Several starts: CMA-ES/pycma with a budget :func:`race` them; any other optimizer takes
+    them as the first rows of its first population."""
     import optimizers
 
+    starts = np.clip(np.atleast_2d(np.asarray(x0, dtype=float)), problem.lower, problem.upper)
+    p = refine_params(optimizer, params)
+    if optimizer in CMA_FAMILY and max_evals is not None and max_iter is None:
+        return race(
+            problem.objective,
+            problem.lower,
+            problem.upper,
+            starts,
+            optimizer,
+            seed=seed,
+            max_evals=max_evals,
+            pop_size=pop_size,
+            callback=callback,
+            params=p,
+        )
     return optimizers.minimize(
         problem.objective,
         problem.lower,
@@ -123,8 +303,9 @@ def refine(
         seed=seed,
         max_evals=max_evals,
         callback=callback,
-        x0=np.clip(np.asarray(x0, dtype=float), problem.lower, problem.upper),
-        **refine_params(optimizer, params),
+        x0=starts[0],
+        init=starts[1:] if len(starts) > 1 else None,
+        **p,
     )
 
 
@@ -181,10 +362,11 @@ def plan_hybrid(
         margin=margin,
         seed=seed,
     )
-    x0 = start_vector(problem, planned.waypoints)
+    starts = hybrid_starts(problem, planned)
+    x0 = starts[0]
     res = refine(
         problem,
-        x0,
+        starts,
         optimizer,
         seed=seed,
         max_evals=max_evals,

@@ -485,29 +485,50 @@ class HybridAgent:
 
     def solve(self, arena: Arena, seed: int) -> Flight:
         import optimizers
+        import uavplan_env as ue
         from baselines import planners
         from baselines.planners import hybrid
 
         res = planners.plan(self.planner, arena.scenario, seed=int(seed), **self.settings)
-        x0 = np.clip(np.asarray(res.waypoints, dtype=np.float64).reshape(-1), arena.lower, arena.upper)
+        prob = ue.PlanningProblem(arena.scenario, encoding="free")  # the arena's space: the waypoints, flat
+        starts = hybrid.hybrid_starts(prob, res)  # the planner's fit, then the straight segment
         budget = min(self.budget, arena.remaining)
-        opt = optimizers.create(
-            self.optimizer,
-            arena.lower,
-            arena.upper,
-            pop_size=self.pop_size,
-            seed=seed,
-            max_evals=budget,
-            init=x0,
-            **hybrid.refine_params(self.optimizer),
-        )
-        while not opt.done:
-            X = opt.ask()
-            opt.tell(arena.evaluate(arena.to_action(X)))
+
+        def evaluate(X: np.ndarray) -> np.ndarray:
+            return arena.evaluate(arena.to_action(X))
+
+        params = hybrid.refine_params(self.optimizer)
+        if self.optimizer in hybrid.CMA_FAMILY:  # the starts raced as in uavplan plan
+            out = hybrid.race(
+                evaluate,
+                arena.lower,
+                arena.upper,
+                starts,
+                self.optimizer,
+                seed=seed,
+                max_evals=budget,
+                pop_size=self.pop_size,
+                params=params,
+            )
+            nit = int(out.nit)
+        else:  # the starts as the first rows of the first population
+            opt = optimizers.create(
+                self.optimizer,
+                arena.lower,
+                arena.upper,
+                pop_size=self.pop_size,
+                seed=seed,
+                max_evals=budget,
+                init=starts,
+                **params,
+            )
+            while not opt.done:
+                opt.tell(evaluate(opt.ask()))
+            nit = int(opt.nit)
         flight = arena.fly()
         flight.extra.update(
             {
-                "iterations": int(opt.nit),
+                "iterations": nit,
                 "polyline_cost": float(res.cost.total[0]),
                 "polyline_feasible": bool(res.feasible),
                 "fit_feasible": bool(res.fit_cost.feasible[0]),

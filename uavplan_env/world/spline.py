@@ -22,7 +22,7 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["DEGREE", "banded_basis", "basis_matrix", "greville", "knots", "smooth"]
+__all__ = ["DEGREE", "banded_basis", "basis_matrix", "design_matrix", "greville", "knots", "smooth"]
 
 DEGREE = 3
 
@@ -56,6 +56,15 @@ def basis_matrix(n_control: int, n_samples: int) -> np.ndarray:
     B = np.ascontiguousarray(B, dtype=np.float64)
     B.setflags(write=False)
     return B
+
+
+def design_matrix(n_control: int, u: np.ndarray) -> np.ndarray:
+    """(len(u), n_control) float64 basis of the clamped cubic B-spline at the parameters ``u`` in [0, 1]
+    (``basis_matrix`` at arbitrary, not equally spaced, parameters); rows sum to 1."""
+    from scipy.interpolate import BSpline
+
+    u = np.clip(np.asarray(u, dtype=np.float64), 0.0, 1.0)
+    return np.ascontiguousarray(BSpline.design_matrix(u, knots(n_control), _degree(n_control)).toarray())
 
 
 @lru_cache(maxsize=64)
