@@ -50,16 +50,26 @@ def test_bench_help_lists_the_runners(capsys):
         assert name in text
 
 
-def test_functions_same_numbers_serial_and_process_and_sane_columns(tmp_path):
-    args = ["functions", "--functions", "F1,F5,F9", "--algorithms", ",".join(ALGS), *TINY]
+@pytest.mark.parametrize(
+    "algs",
+    [
+        TWO.split(","),
+        # every installed algorithm (pycma, ngopt, ...; 30-40 s on 2 cores): under -m slow. Each of them
+        # runs through the ask/tell core in the default suite (test_optimizer_core, test_budget)
+        pytest.param(ALGS, marks=pytest.mark.slow),
+    ],
+    ids=["two", "every-algorithm"],
+)
+def test_functions_same_numbers_serial_and_process_and_sane_columns(tmp_path, algs):
+    args = ["functions", "--functions", "F1,F5,F9", "--algorithms", ",".join(algs), *TINY]
     assert bench(*args, "--backend", "serial", "--out", str(tmp_path / "s")) == 0
     assert bench(*args, "--workers", "2", "--no-figures", "--out", str(tmp_path / "p")) == 0
     assert stable(tmp_path / "s") == stable(tmp_path / "p")
     assert not list((tmp_path / "p").glob("*.png"))
     rows = read_results(tmp_path / "s")
-    assert len(rows) == 3 * len(ALGS) * 2
+    assert len(rows) == 3 * len(algs) * 2
     for r in rows:
-        assert r["task"] in ("F1", "F5", "F9") and r["algorithm"] in ALGS
+        assert r["task"] in ("F1", "F5", "F9") and r["algorithm"] in algs
         assert float(r["error"]) == pytest.approx(float(r["best"]) - float(r["f_opt"]))
         if r["task"] != "F5":  # F5 is noisy; the others cannot beat their optimum
             assert float(r["best"]) >= float(r["f_opt"]) - 1e-9

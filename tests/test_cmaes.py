@@ -2,8 +2,8 @@
 
 Fidelity: a Wilcoxon rank-sum test over 20 seeds does not separate ``cmaes`` from pycma's
 ``CMAEvolutionStrategy`` (same population, budget, initial mean and step size, through the
-``pycma`` adapter) on a shifted sphere, a rotated ellipsoid and Rosenbrock (10-D; 30-D and
-Rastrigin under ``-m slow``); the same test separates ``active=False`` (positive weights only,
+``pycma`` adapter) on a 6-D rotated ellipsoid (10-D, Rosenbrock, Rastrigin, the shifted sphere and
+30-D under ``-m slow``); the same test separates ``active=False`` (positive weights only,
 ``purecma.py``'s default) from pycma on the rotated ellipsoid (negative control). Hand-computed
 first generations, the bound transform against pycma's, exact budgets with a truncated last
 generation, IPOP restarts, the box, seeds and errors.
@@ -222,27 +222,39 @@ def test_eigendecomposition_is_lazy(monkeypatch):
 
 
 # ----------------------------------------------------------------------------- fidelity
+# The default suite's check is the 6-D rotated ellipsoid at 1,000 evaluations (about half the time of the
+# 10-D one, pycma's per-generation Python being most of it): p = 0.69 against pycma there, and the negative
+# control is separated at p = 9e-5 (at 10-D: 0.71 and 0.002). The 10-D runs are under -m slow.
+ELLIPSOID_FAST = (rotated_ellipsoid, 5.0, 6, 1000)
+
+
 @pytest.mark.parametrize(
-    "f, half, budget",
+    "f, half, dim, budget",
     [
-        (rotated_ellipsoid, 5.0, 2500),  # the default suite's fidelity check (its negative control below)
+        ELLIPSOID_FAST,
         # 30-40 s each on 2 cores: under -m slow, with the 30-D runs
-        pytest.param(rosenbrock, 5.0, 2500, marks=pytest.mark.slow),
-        pytest.param(rastrigin, 5.12, 3000, marks=pytest.mark.slow),
+        pytest.param(rotated_ellipsoid, 5.0, N, 2500, marks=pytest.mark.slow),
+        pytest.param(rosenbrock, 5.0, N, 2500, marks=pytest.mark.slow),
+        pytest.param(rastrigin, 5.12, N, 3000, marks=pytest.mark.slow),
     ],
-    ids=["rotated_ellipsoid", "rosenbrock", "rastrigin"],
+    ids=["rotated_ellipsoid-6", "rotated_ellipsoid", "rosenbrock", "rastrigin"],
 )
-def test_rank_sum_does_not_separate_cmaes_from_pycma(f, half, budget):
-    ref = pycma_finals(f, half, N, budget)
-    ours = finals("cmaes", f, half, N, budget)
+def test_rank_sum_does_not_separate_cmaes_from_pycma(f, half, dim, budget):
+    ref = pycma_finals(f, half, dim, budget)
+    ours = finals("cmaes", f, half, dim, budget)
     assert ranksum_p(ours, ref) > 0.01, (np.median(ours), np.median(ref))
 
 
-def test_negative_control_positive_weights_only_is_separated():
+@pytest.mark.parametrize(
+    "f, half, dim, budget",
+    [ELLIPSOID_FAST, pytest.param(rotated_ellipsoid, 5.0, N, 2500, marks=pytest.mark.slow)],
+    ids=["rotated_ellipsoid-6", "rotated_ellipsoid"],
+)
+def test_negative_control_positive_weights_only_is_separated(f, half, dim, budget):
     """``active=False`` (no negative weights) learns the rotated ellipsoid's covariance more
     slowly: the same test tells it from pycma (whose default is active CMA)."""
-    ref = pycma_finals(rotated_ellipsoid, 5.0, N, 2500)
-    ours = finals("cmaes", rotated_ellipsoid, 5.0, N, 2500, active=False)
+    ref = pycma_finals(f, half, dim, budget)
+    ours = finals("cmaes", f, half, dim, budget, active=False)
     assert ranksum_p(ours, ref) < 0.01 and np.median(ours) > np.median(ref)
 
 
