@@ -185,3 +185,58 @@ def test_the_readme_agent_example_runs():
     namespace: dict = {}
     exec(compile(blocks[0], "README.md", "exec"), namespace)  # its own asserts check the result
     assert namespace["res"].name == "random"
+
+
+REAL_WORLDS = ("jacksboro-single", "jacksboro-fleet", "city-single", "city-fleet")
+
+
+def _check_real_rows(out, scenarios, agents, budget):
+    """Every (scenario, agent) has one row whose flown path re-scores to its cost, return and verdict,
+    within the budget; bench.json carries each scenario's units and georeference."""
+    import json
+
+    from uavplan_env.scenario.geo import scenario_frame
+
+    rows = rows_of(out)
+    assert sorted((r["task"], r["algorithm"]) for r in rows) == sorted((s, a) for s in scenarios for a in agents)
+    assert all(r["run"] == "0" for r in rows)
+    for r in rows:
+        sc = ue.load_scenario(r["task"])
+        assert int(r["n_uav"]) == sc.n_uav and int(r["budget"]) == budget
+        assert 0 < int(r["evaluations"]) <= budget
+        x = load_run(out, r["key"])["x"].reshape(1, sc.n_uav, sc.n_waypoints, 3)
+        res = ue.PathCost(sc)(x)
+        rescored = float(res.total[0])
+        assert np.isfinite(rescored)
+        assert float(r["flown_cost"]) == pytest.approx(rescored, rel=1e-9)
+        assert float(r["flown_return"]) == pytest.approx(-rescored, rel=1e-9)
+        assert r["feasible"] == str(int(bool(res.feasible[0])))
+    frames = json.loads((out / "bench.json").read_text())["scenarios"]
+    for s in scenarios:
+        assert frames[s] == scenario_frame(ue.load_scenario(s))
+
+
+def _versus_once(out, scenarios, agents, budget, *extra):
+    argv = ["bench", "versus", "--runs", "1", "--budget", str(budget), "--agents", ",".join(agents)]
+    argv += ["--scenarios", ",".join(scenarios), "--heldout", "0", "--out", str(out), "--backend", "serial"]
+    return main([*argv, "--quiet", "--hyperparams", *TINY_HP, *extra])
+
+
+def test_versus_runs_on_the_real_worlds(tmp_path):
+    """The metric georeferenced single UAV and the city fleet (buildings): a metaheuristic and a
+    sampling planner (its resolution at the scenario's scale) each write a valid row at a tiny budget."""
+    out = tmp_path / "real"
+    scenarios, agents = ("jacksboro-single", "city-fleet"), ("pso", "rrtstar")
+    assert _versus_once(out, scenarios, agents, 16, "--time-limit", "0.05", "--no-figures") == 0
+    _check_real_rows(out, scenarios, agents, 16)
+
+
+@pytest.mark.slow
+def test_versus_runs_on_every_real_builtin(tmp_path):
+    """Every real built-in with every kind of agent (RL on both interfaces), figures included."""
+    out = tmp_path / "real-all"
+    agents = ("cmaes", "ppo", "ppo-seq", "bitstar")
+    assert _versus_once(out, REAL_WORLDS, agents, 24, "--time-limit", "0.1") == 0
+    _check_real_rows(out, REAL_WORLDS, agents, 24)
+    for s in REAL_WORLDS:
+        assert (out / f"versus_{s}_cost_vs_evals.png").stat().st_size > 5000
