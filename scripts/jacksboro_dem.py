@@ -42,6 +42,7 @@ def write_geotiff(path: str | Path) -> Path:
     west, north = float(dem["xmin"]), float(dem["ymin"])  # ymin is the first (north) row's edge
     transform = from_origin(west, north, float(dem["dx"]), float(dem["dy"]))
     profile = dict(driver="GTiff", width=z.shape[1], height=z.shape[0], count=1, dtype=z.dtype.name)
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
     with rasterio.open(path, "w", crs="EPSG:4326", transform=transform, **profile) as dst:
         dst.write(z, 1)
     return Path(path)
@@ -62,6 +63,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tif = write_geotiff(args.tif or Path(tmp) / "jacksboro.tif")
         dem = project(tif)
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     np.save(args.out, dem.grid.z.astype(np.float32))
     z = dem.grid.z
     print(

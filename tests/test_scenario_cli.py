@@ -19,7 +19,8 @@ START, GOAL = "-84.38,36.59,100", "-84.11,36.64,120"
 
 @pytest.fixture(scope="module")
 def tif(tmp_path_factory):
-    return str(jacksboro_dem.write_geotiff(tmp_path_factory.mktemp("dem") / "area.tif"))
+    # a folder that does not exist yet: the script makes it (docs/cli.md's fresh-clone commands)
+    return str(jacksboro_dem.write_geotiff(tmp_path_factory.mktemp("dem") / "new" / "area.tif"))
 
 
 def test_from_dem_then_plan(tif, tmp_path, capsys):
