@@ -116,13 +116,15 @@ def test_kernel_stages_match_the_reference_functions(name: str, kernels: Any) ->
         np.empty(6),
     )
     seg = np.empty((P, U, n - 1))
+    scratch_t = (np.empty(n, np.int64), np.empty(n + 3), np.empty(n + 3), np.empty(n + 3))
+    scratch_s = kernels.seg_work(n)
     for p in range(P):
         for u in range(U):
-            got = kernels.sample_terms(S[p, u], cs, consts, pinv, bounds, frame)
+            got = kernels.sample_terms(S[p, u], cs, consts, pinv, bounds, frame, *scratch_t)
             want = (height, *terrain, *box)
             for g, w in zip(got, want, strict=True):
                 np.testing.assert_allclose(g, w[p, u], rtol=1e-10, atol=1e-12)
-            got = kernels.segment_terms(S[p, u], cs, seg[p, u], u)
+            got = kernels.segment_terms(S[p, u], cs, seg[p, u], u, scratch_s)
             want = (length, *radar, *nofly, *climb)
             for g, w in zip(got, want, strict=True):
                 np.testing.assert_allclose(g, w[p, u], rtol=1e-10, atol=1e-12)

@@ -4,7 +4,16 @@
 scored by both backends under both timings (per-UAV totals as exact float reprs, and reasons). It
 was written at commit 8f7f541, before per-UAV speeds and limits and the ``active`` mask existed,
 by this module: ``.venv/bin/python tests/test_cost_pinned.py --write``. A scenario without per-UAV
-settings must still cost exactly that (and so must a faster kernel, which may not change a bit).
+settings must still cost exactly that: the numpy reference to the bit, and the numba kernel with the
+same reasons and totals within ``NUMBA_RTOL`` of its pinned ones.
+
+Why the kernel has a tolerance (issue 28): its terrain evaluates the peaks' ``exp(-e)`` by its own
+branch-free polynomial (``_kernels.exp_neg``, which LLVM vectorises; libm's ``exp`` is a call it
+cannot), within 1 ulp of the exact value as libm's is, but not always the same ulp
+(tests/test_kernel_math.py). A height of up to 10 peaks then moves by a few ulps, and a total by
+about 1e-15 of itself (the largest change on these fleets: 2e-16); ``NUMBA_RTOL`` = 1e-12 is a
+thousand times that, and a million times below the 1e-6 that separates costs any optimizer ranks.
+The verdicts are held exactly, here and on the fuzz corpus (tests/test_fuzz.py).
 """
 
 from __future__ import annotations
@@ -22,6 +31,8 @@ import uavplan_env as ue
 PINNED = Path(__file__).resolve().parent / "data" / "cost_pinned.json"
 NAMES = ("paper-single", "paper-three", "dense-threats", "crossing-fleet")
 TIMINGS = ("constant-speed", "synchronous")
+#: Relative tolerance of the numba kernel's totals against the pinned ones (module docstring).
+NUMBA_RTOL = 1e-12
 
 
 def _fleets(sc: ue.Scenario) -> np.ndarray:
@@ -44,7 +55,7 @@ def _outputs(name: str, timing: str, backend: str) -> dict[str, Any]:
 
 @pytest.mark.parametrize("backend", ["numpy", "numba"])
 @pytest.mark.parametrize("name", NAMES)
-def test_costs_equal_the_pinned_values_to_the_bit(name: str, backend: str) -> None:
+def test_costs_equal_the_pinned_values(name: str, backend: str) -> None:
     if backend == "numba":
         pytest.importorskip("numba")
     pinned = json.loads(PINNED.read_text())
@@ -52,7 +63,16 @@ def test_costs_equal_the_pinned_values_to_the_bit(name: str, backend: str) -> No
         want = pinned[f"{name}|{timing}|{backend}"]
         got = _outputs(name, timing, backend)
         assert got["per_uav_reason"] == want["per_uav_reason"]
-        assert got["per_uav_total"] == want["per_uav_total"], f"{name} {timing} {backend}"
+        if backend == "numpy":
+            assert got["per_uav_total"] == want["per_uav_total"], f"{name} {timing} {backend}"
+        else:
+            np.testing.assert_allclose(
+                np.array(got["per_uav_total"], dtype=float),
+                np.array(want["per_uav_total"], dtype=float),
+                rtol=NUMBA_RTOL,
+                atol=0.0,
+                err_msg=f"{name} {timing} {backend}",
+            )
 
 
 if __name__ == "__main__" and sys.argv[1:] == ["--write"]:

@@ -34,8 +34,17 @@ exact test; ``prefilter=False`` puts every building in one cell). The terrain bo
 ground alone, which is all the terrain check reads: buildings are their own category, tested
 exactly by their own stage (:func:`building_terms`), never through the terrain height.
 
-The one approximation: a Gaussian peak whose exponent exceeds ``PEAK_CUTOFF`` (= 36) is skipped,
-changing the terrain height by less than ``h * exp(-36)`` (about 2.3e-14 for h = 100, one ulp of 100).
+SIMD (issue 28): the loops that hold most of a path's arithmetic are written without calls or
+branches so that LLVM runs them 4 doubles at a time (AVX2): the peaks' ``exp(-e)`` over the samples
+the bound table does not clear (:func:`exp_neg`, :func:`sample_terms`), and each radar and no-fly
+zone over all intervals of a path (:func:`radar_zone`, :func:`nofly_zone`, their prefilters as
+masks). Sums keep the reference's order, so the only change of rounding is ``exp_neg``'s.
+
+The approximations: a Gaussian peak whose exponent exceeds ``PEAK_CUTOFF`` (= 36) is skipped,
+changing the terrain height by less than ``h * exp(-36)`` (about 2.3e-14 for h = 100, one ulp of
+100); ``exp_neg`` is within 1 ulp of the exact ``exp(-e)`` (as libm's ``exp`` is, not always on
+the same side: tests/test_kernel_math.py), so heights may differ from the reference by a few ulps
+(tests/test_cost_pinned.py states the tolerance of the totals; verdicts are held exactly).
 """
 
 from __future__ import annotations
@@ -47,7 +56,8 @@ from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
+from numba.extending import intrinsic
 
 from uavplan_env.cost.raw import RawTerms
 from uavplan_env.terms import BUILDING, CLIMB, NOFLY, OUT_OF_MAP, RADAR, TERRAIN, TURN
@@ -70,6 +80,62 @@ PARALLEL_MIN_PATHS = 256
 #: ``(consts, pinv, bounds, frame, shortcuts)``: what the drivers read besides the CompiledScenario
 #: (:func:`kernel_tables`).
 Tables = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]
+
+
+@intrinsic
+def _f64_from_bits(typingctx, bits):  # type: ignore[no-untyped-def]  # numba's intrinsic protocol
+    """The float64 whose IEEE-754 bits are the int64 ``bits`` (a bit cast: LLVM vectorises it)."""
+    sig = types.float64(types.int64)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        return builder.bitcast(args[0], context.get_value_type(types.float64))
+
+    return sig, codegen
+
+
+# exp(-e) = 2^-k exp(r), r = k ln 2 - e in [-ln2/2, ln2/2]: Cody-Waite reduction with fdlibm's split
+# of ln 2 (k ln2_hi is exact for k < 2^11), then the Taylor polynomial of exp to degree 13 (its
+# remainder |r|^14 / 14! < 5e-18 on that interval, below half an ulp of 1)
+_LOG2E = 1.4426950408889634
+_LN2_HI = 6.93147180369123816490e-01
+_LN2_LO = 1.90821492927058770002e-10
+
+
+@njit(cache=True, inline="always")
+def exp_neg(e: float) -> float:
+    """``exp(-e)`` for ``0 <= e <= PEAK_CUTOFF``, within 1 ulp of the exact value (as is libm's
+    ``exp``; the two differ by at most 1 ulp, tests/test_kernel_math.py), and unlike a libm call
+    vectorisable: no call, no branch, no table (the power of two is built from its bits), so a loop
+    of them over peaks or samples runs 4 at a time on AVX2."""
+    k = np.floor(e * _LOG2E + 0.5)
+    r = (k * _LN2_HI - e) + k * _LN2_LO
+    p = 1.0 / 6227020800.0
+    p = p * r + 1.0 / 479001600.0
+    p = p * r + 1.0 / 39916800.0
+    p = p * r + 1.0 / 3628800.0
+    p = p * r + 1.0 / 362880.0
+    p = p * r + 1.0 / 40320.0
+    p = p * r + 1.0 / 5040.0
+    p = p * r + 1.0 / 720.0
+    p = p * r + 1.0 / 120.0
+    p = p * r + 1.0 / 24.0
+    p = p * r + 1.0 / 6.0
+    p = p * r + 0.5
+    p = p * r + 1.0
+    p = p * r + 1.0
+    two_k: float = _f64_from_bits((1023 - np.int64(k)) << 52)  # type: ignore[call-arg]  # an intrinsic, called compiled
+    return p * two_k  # 2^-k, 0 <= k <= 52
+
+
+@njit(cache=True, inline="always")
+def peak_term(x: float, y: float, peaks: np.ndarray, q: int) -> float:
+    """Peak ``q``'s height at ``(x, y)`` (``peaks`` columns x_i, y_i, h_i, 1/xs_i, 1/ys_i), 0 where
+    its exponent reaches ``PEAK_CUTOFF``; branch-free (a select), so loops over it vectorise."""
+    u = (x - peaks[q, 0]) * peaks[q, 3]
+    v = (y - peaks[q, 1]) * peaks[q, 4]
+    e = u * u + v * v
+    t = peaks[q, 2] * exp_neg(min(e, PEAK_CUTOFF))
+    return t if e < PEAK_CUTOFF else 0.0
 
 
 @njit(cache=True, inline="always")
@@ -120,12 +186,23 @@ def terrain_h(
     if npk == 0:
         return terrain_base(x, y, consts, use_grid, gz, gext)
     z2 = 0.0
-    for q in range(npk):  # peaks columns: x_i, y_i, h_i, 1/xs_i, 1/ys_i
-        u = (x - peaks[q, 0]) * peaks[q, 3]
-        v = (y - peaks[q, 1]) * peaks[q, 4]
-        e = u * u + v * v
-        if e < PEAK_CUTOFF:
-            z2 += peaks[q, 2] * math.exp(-e)
+    for q in range(npk):  # the peaks in order (adding a skipped peak's 0.0 changes no bit)
+        z2 += peak_term(x, y, peaks, q)
+    return terrain_combine(x, y, z2, consts, combine_max, use_grid, gz, gext)
+
+
+@njit(cache=True, inline="always")
+def terrain_combine(
+    x: float,
+    y: float,
+    z2: float,
+    consts: np.ndarray,
+    combine_max: bool,
+    use_grid: bool,
+    gz: np.ndarray,
+    gext: np.ndarray,
+) -> float:
+    """The terrain height at ``(x, y)`` from its peak sum ``z2``: the baseline combined with it."""
     if combine_max:
         if z2 >= consts[9]:  # the baseline is below: max(baseline, z2) is z2
             return z2
@@ -577,34 +654,59 @@ def sample_terms(
     pinv: np.ndarray,
     bounds: np.ndarray,
     frame: np.ndarray,
+    idx: np.ndarray,
+    hx: np.ndarray,
+    hy: np.ndarray,
+    hz: np.ndarray,
 ) -> tuple[float, bool, float, bool, float]:
     """Per-sample quantities of one path's samples Su (n, 3): (variance of z, terrain violated,
     terrain depth, map box violated, map box depth); ``consts``, ``pinv`` from ``terrain_tables``,
     ``bounds``, ``frame`` from ``terrain_bounds``: a sample that the bound table proves to be more
     than ``min_clearance`` above the ground adds nothing to the terrain terms, so its exact height
-    (the costly part: five sines and cosines, one exp per peak) is not computed."""
+    (the costly part: five sines and cosines, one exp per peak) is not computed.
+
+    The heights of the other samples are computed together, peak by peak over those samples (their
+    indices gathered into the scratch ``idx`` (n,) int64, their x and y into ``hx``, ``hy`` and their peak
+    sums into ``hz``, each (n + 3,)): that loop
+    has no call and no branch (:func:`peak_term`), so it runs on 4 samples at a time; each sum
+    still adds the peaks in order, as :func:`terrain_h` does, to the same bits."""
     n = Su.shape[0]
     box = cs.check_box
     min_clear = cs.min_clearance
     zsum = 0.0
-    tgap = 0.0
-    tbad = False
     osum = 0.0
     obad = False
+    m = 0
     for k in range(n):
         x = Su[k, 0]
         y = Su[k, 1]
         z = Su[k, 2]
         zsum += z
         if not terrain_clear(x, y, z - min_clear, bounds, frame):
-            g = min_clear - (z - terrain_h(x, y, consts, pinv, cs.combine_max, cs.use_grid, cs.grid_z, cs.grid_extent))
-            if g > 0.0:
-                tbad = True
-                tgap += g
+            idx[m] = k
+            m += 1
         o = box_out(x, y, z, box)
         if o > 0.0:
             obad = True
             osum += o
+    mp = (m + 3) // 4 * 4  # whole vectors of 4: the padding repeats the last sample
+    for i in range(mp):
+        k = idx[min(i, m - 1)]
+        hx[i] = Su[k, 0]
+        hy[i] = Su[k, 1]
+        hz[i] = 0.0
+    for q in range(pinv.shape[0]):
+        for i in range(mp):
+            hz[i] += peak_term(hx[i], hy[i], pinv, q)
+    tgap = 0.0
+    tbad = False
+    for i in range(m):
+        k = idx[i]
+        h = terrain_combine(Su[k, 0], Su[k, 1], hz[i], consts, cs.combine_max, cs.use_grid, cs.grid_z, cs.grid_extent)
+        g = min_clear - (Su[k, 2] - h)
+        if g > 0.0:
+            tbad = True
+            tgap += g
     zmean = zsum / n
     zvar = 0.0
     for k in range(n):
@@ -613,42 +715,159 @@ def sample_terms(
     return zvar / n, tbad, tgap / n, obad, osum / n
 
 
+#: The work arrays of :func:`segment_terms` (:func:`seg_work`): each interval's start x, y, z, its
+#: offset dx, dy, dz, its squared length, and its summed radar and no-fly depths, each (n - 1,).
+SegWork = tuple[
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray
+]
+
+
+@njit(cache=True)
+def seg_work(n: int) -> SegWork:
+    """Fresh work arrays of :func:`segment_terms` for paths of ``n`` samples (separate 1-D arrays,
+    so that the zone loops vectorise), once per chunk of fleets."""
+    m = max(n - 1, 1)
+    return (
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+    )
+
+
+@njit(cache=True, inline="always")
+def radar_zone(q: int, radars: np.ndarray, nseg: int, sw: SegWork) -> bool:
+    """Radar ``q`` against every interval of a path (``sw`` holds them, :func:`segment_terms`): adds
+    each interval's depth ``R - closest distance`` to its radar sum (0.0 where it stays outside);
+    True when any interval enters the sphere. :func:`seg_radars`'s tests, box prefilter included,
+    as masks instead of branches (so the loop runs 4 intervals at a time): the same bits."""
+    x0s, y0s, z0s, exs, eys, ezs, dds, rsum, _ = sw
+    cx = radars[q, 0]
+    cy = radars[q, 1]
+    R = radars[q, 2]
+    hit_any = False
+    for k in range(nseg):
+        x0 = x0s[k]
+        y0 = y0s[k]
+        z0 = z0s[k]
+        dx = exs[k]
+        dy = eys[k]
+        dz = ezs[k]
+        near = (
+            (min(x0, x0 + dx) <= cx + R)
+            & (max(x0, x0 + dx) >= cx - R)
+            & (min(y0, y0 + dy) <= cy + R)
+            & (max(y0, y0 + dy) >= cy - R)
+            & (min(z0, z0 + dz) <= R)
+        )
+        d2 = seg_d2(cx - x0, cy - y0, -z0, dx, dy, dz, dds[k])
+        hit = near & (d2 < R * R)
+        rsum[k] += R - math.sqrt(d2) if hit else 0.0
+        hit_any |= hit
+    return hit_any
+
+
+@njit(cache=True, inline="always")
+def nofly_zone(q: int, nofly: np.ndarray, nseg: int, sw: SegWork) -> bool:
+    """No-fly zone ``q`` against every interval of a path: :func:`seg_noflys`'s tests (box
+    prefilter, clipping to the height slab, closest horizontal approach) as masks, adding each
+    interval's depth to its no-fly sum; True when any interval enters the cylinder. The same bits."""
+    x0s, y0s, z0s, exs, eys, ezs, _, _, nsum = sw
+    cx = nofly[q, 0]
+    cy = nofly[q, 1]
+    R = nofly[q, 2]
+    H = nofly[q, 3]
+    hit_any = False
+    for k in range(nseg):
+        x0 = x0s[k]
+        y0 = y0s[k]
+        z0 = z0s[k]
+        dx = exs[k]
+        dy = eys[k]
+        dz = ezs[k]
+        near = (
+            (min(x0, x0 + dx) <= cx + R)
+            & (max(x0, x0 + dx) >= cx - R)
+            & (min(y0, y0 + dy) <= cy + R)
+            & (max(y0, y0 + dy) >= cy - R)
+            & (min(z0, z0 + dz) <= H)
+        )
+        flat = dz == 0.0
+        dzs = 1.0 if flat else dz
+        ta = (0.0 - z0) / dzs
+        tb = (H - z0) / dzs
+        lo = 0.0 if flat else max(0.0, min(ta, tb))
+        hi = 1.0 if flat else min(1.0, max(ta, tb))
+        slab = ((z0 >= 0.0) & (z0 <= H)) if flat else (lo <= hi)
+        wx = cx - x0
+        wy = cy - y0
+        hh = dx * dx + dy * dy
+        t = (wx * dx + wy * dy) / (hh if hh > 0.0 else 1.0)
+        t = t if hh > 0.0 else 0.0
+        t = min(max(t, lo), hi)
+        qx = wx - t * dx
+        qy = wy - t * dy
+        d2 = qx * qx + qy * qy
+        hit = near & slab & (d2 < R * R)
+        nsum[k] += R - math.sqrt(d2) if hit else 0.0
+        hit_any |= hit
+    return hit_any
+
+
 @njit(cache=True, inline="always")
 def segment_terms(
-    Su: np.ndarray, cs: CompiledScenario, seg_u: np.ndarray, u: int
+    Su: np.ndarray, cs: CompiledScenario, seg_u: np.ndarray, u: int, sw: SegWork
 ) -> tuple[float, bool, float, bool, float, bool, float, float]:
     """Per-interval quantities of one path's samples Su (n, 3) of UAV ``u`` (whose climb limit
     applies): (length, radar violated, radar depth, no-fly violated, no-fly depth, climb violated,
     climb depth, steepest angle in rad), exact segment tests with bounding-box prefilters; writes
-    the interval lengths into seg_u (n-1,)."""
+    the interval lengths into seg_u (n-1,). ``sw``: :func:`seg_work` scratch.
+
+    The intervals are first laid out as arrays (``sw``), then each zone is tested against all of
+    them in one branch-free loop (:func:`radar_zone`, :func:`nofly_zone`); every interval's depths
+    still add up over the zones in their order, and the path's over the intervals in theirs, as
+    interval by interval (:func:`seg_radars`, :func:`seg_noflys`): the same bits."""
     radars = cs.radars
     nofly = cs.nofly
-    nr = radars.shape[0]
-    nn = nofly.shape[0]
     nseg = Su.shape[0] - 1
-    tan2 = cs.tan_climb_max[u] * cs.tan_climb_max[u]
-    climb_max = cs.climb_max[u]
-    L = 0.0
-    rsum = 0.0
-    rbad = False
-    nsum = 0.0
-    nbad = False
-    cbad = False
-    csum = 0.0
-    smax = 0.0
+    x0s, y0s, z0s, exs, eys, ezs, dds, rs, ns = sw
     for k in range(nseg):
         x0 = Su[k, 0]
         y0 = Su[k, 1]
         z0 = Su[k, 2]
+        x0s[k] = x0
+        y0s[k] = y0
+        z0s[k] = z0
         dx = Su[k + 1, 0] - x0
         dy = Su[k + 1, 1] - y0
         dz = Su[k + 1, 2] - z0
+        exs[k] = dx
+        eys[k] = dy
+        ezs[k] = dz
         dd = dx * dx + dy * dy + dz * dz
-        sl = math.sqrt(dd)
-        seg_u[k] = sl
+        dds[k] = dd
+        seg_u[k] = math.sqrt(dd)
+        rs[k] = 0.0
+        ns[k] = 0.0
+    tan2 = cs.tan_climb_max[u] * cs.tan_climb_max[u]
+    climb_max = cs.climb_max[u]
+    L = 0.0
+    cbad = False
+    csum = 0.0
+    smax = 0.0
+    for k in range(nseg):
+        sl = seg_u[k]
         L += sl
         if sl > cs.leg_eps:
             # squared forms (no sqrt per interval): |dz| > tan(c) h  <=>  dz^2 > tan(c)^2 h^2
+            dx = exs[k]
+            dy = eys[k]
+            dz = ezs[k]
             h2 = dx * dx + dy * dy
             dz2 = dz * dz
             if dz2 > tan2 * h2:
@@ -656,19 +875,17 @@ def segment_terms(
                 csum += max(math.atan2(abs(dz), math.sqrt(h2)) - climb_max, 0.0)
             if dz2 > smax * h2:  # steepest interval by its squared slope dz^2 / h^2
                 smax = dz2 / h2 if h2 > 0.0 else math.inf
-        xlo = min(x0, x0 + dx)
-        xhi = max(x0, x0 + dx)
-        ylo = min(y0, y0 + dy)
-        yhi = max(y0, y0 + dy)
-        zlo = min(z0, z0 + dz)
-        if nr:
-            hit, dsum = seg_radars(x0, y0, z0, dx, dy, dz, dd, xlo, xhi, ylo, yhi, zlo, radars)
-            rbad |= hit
-            rsum += dsum
-        if nn:
-            hit, dsum = seg_noflys(x0, y0, z0, dx, dy, dz, xlo, xhi, ylo, yhi, zlo, nofly)
-            nbad |= hit
-            nsum += dsum
+    rbad = False
+    for q in range(radars.shape[0]):
+        rbad |= radar_zone(q, radars, nseg, sw)
+    nbad = False
+    for q in range(nofly.shape[0]):
+        nbad |= nofly_zone(q, nofly, nseg, sw)
+    rsum = 0.0
+    nsum = 0.0
+    for k in range(nseg):
+        rsum += rs[k]
+        nsum += ns[k]
     return L, rbad, rsum / nseg, nbad, nsum / nseg, cbad, csum, math.atan(math.sqrt(smax))
 
 
@@ -847,8 +1064,23 @@ def separation_terms(
 
 #: The per-thread work arrays of the fleet kernel (:func:`fleet_work`): the arc-length stage's
 #: (:data:`ArcWork`), the interval lengths (n_uav, n - 1), the building stage's scratch and the
-#: clock positions (n_uav, n, 3).
-FleetWork = tuple[ArcWork, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+#: clock positions (n_uav, n, 3), the terrain stage's scratch (:func:`sample_terms`) and the
+#: segment stage's (:func:`segment_terms`).
+FleetWork = tuple[
+    ArcWork,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    SegWork,
+]
 
 
 @njit(cache=True)
@@ -866,6 +1098,11 @@ def fleet_work(cs: CompiledScenario, U: int) -> FleetWork:
         np.empty(nb, dtype=np.int64),
         np.empty(6),
         np.empty((U, n, 3)),
+        np.empty(n, dtype=np.int64),
+        np.empty(n + 3),
+        np.empty(n + 3),
+        np.empty(n + 3),
+        seg_work(n),
     )
 
 
@@ -895,20 +1132,20 @@ def _fleet_one(
     """Every raw quantity of fleet ``p`` (cost.raw_numpy): the stages above, in the reference's order.
     An inactive UAV (``active[p, u]`` False) is sampled but scored nothing (its outputs stay 0)."""
     U = C.shape[1]
-    arcw, seg, ts, hid, hfr, seen, blo, pos = work
+    arcw, seg, ts, hid, hfr, seen, blo, pos, idx, hx, hy, hz, sw = work
     nb = cs.bldg_box.shape[0]
     for u in range(U):
         Su = S[p, u]
         arc_length_samples(C[p, u], cs.dense_first, cs.dense_spans, arcw, Su)
         if not active[p, u]:
             continue
-        zvar, tbad, tdepth, obad, odepth = sample_terms(Su, cs, consts, pinv, bounds, frame)
+        zvar, tbad, tdepth, obad, odepth = sample_terms(Su, cs, consts, pinv, bounds, frame, idx, hx, hy, hz)
         height[p, u] = zvar
         viol[p, u, TERRAIN] = tbad
         depth[p, u, TERRAIN] = tdepth
         viol[p, u, OUT_OF_MAP] = obad
         depth[p, u, OUT_OF_MAP] = odepth
-        L, rbad, rdepth, nbad, ndepth, cbad, cdepth, cmax = segment_terms(Su, cs, seg[u], u)
+        L, rbad, rdepth, nbad, ndepth, cbad, cdepth, cmax = segment_terms(Su, cs, seg[u], u, sw)
         length[p, u] = L
         viol[p, u, RADAR] = rbad
         depth[p, u, RADAR] = rdepth

@@ -1,0 +1,152 @@
+"""Where one path's cost goes: the fused kernel's stages timed one by one (one thread, CPU time).
+
+For ``--scenario`` (default ``paper-single``) on ``--pop`` random decision vectors (the layout of
+``scripts/bench_cost.py``), each stage of :mod:`uavplan_env._kernels` is run alone over the whole
+population by a small compiled loop (on the samples the kernel itself produced), and timed as the
+best of ``--rounds`` rounds of about ``--seconds`` of process CPU time:
+
+* ``arc_length_samples``: the dense spline, its chord lengths and running sum, the inverse
+  interpolation to the arc-length samples;
+* ``sample_terms``: terrain and map box per sample (with the bound table, as the kernel runs;
+  also without it: every sample's exact height);
+* ``segment_terms``: interval lengths, climb, radar and no-fly segment tests;
+* ``turn_terms``: the turning angles;
+* ``clock_positions`` + ``separation_terms`` (fleets of two or more UAVs);
+
+beside the whole kernel (``_kernels.raw_numba``), the ``PathCost`` call (control points, kernel,
+assembly of terms and verdicts) and ``PathCost.assemble`` alone. Microseconds per path.
+
+    .venv/bin/python scripts/profile_cost.py [--scenario paper-single] [--pop 1024] [--rounds 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numba
+import numpy as np
+from numba import njit
+
+import uavplan_env as ue
+from uavplan_env import _kernels as K
+
+
+def cpu_us(fn: Callable[[], Any], rounds: int, seconds: float) -> float:
+    """Best per-call process CPU time of ``fn`` over ``rounds`` rounds of about ``seconds``, microseconds."""
+    fn()
+    best = float("inf")
+    for _ in range(rounds):
+        calls, t0 = 0, time.process_time()
+        while True:
+            fn()
+            calls += 1
+            dt = time.process_time() - t0
+            if dt >= seconds:
+                break
+        best = min(best, dt / calls * 1e6)
+    return best
+
+
+@njit(cache=False)
+def _stages(C, cs, consts, pinv, bounds, frame, S, upto):  # noqa: ANN001, ANN201
+    """The kernel's per-path stages in its order, stages 1..``upto`` only, every output summed
+    (so that none is optimised away); fleets' clock and pairs as stage 5."""
+    work = K.arc_work(cs.dense_weights)
+    P, U, n = S.shape[0], S.shape[1], S.shape[2]
+    seg = np.empty((U, n - 1))
+    pos = np.empty((U, n, 3))
+    act = np.ones(U, dtype=np.bool_)
+    pv = np.zeros((U, U), dtype=np.bool_)
+    pd = np.zeros((U, U))
+    L = np.zeros(U)
+    idx = np.empty(n, dtype=np.int64)
+    hx = np.empty(n + 3)
+    hy = np.empty(n + 3)
+    hz = np.empty(n + 3)
+    sw = K.seg_work(n)
+    acc = 0.0
+    for p in range(P):
+        for u in range(U):
+            Su = S[p, u]
+            K.arc_length_samples(C[p, u], cs.dense_first, cs.dense_spans, work, Su)
+            if upto >= 2:
+                r = K.sample_terms(Su, cs, consts, pinv, bounds, frame, idx, hx, hy, hz)
+                acc += r[0] + r[1] + r[2] + r[3] + r[4]
+            if upto >= 3:
+                q = K.segment_terms(Su, cs, seg[u], u, sw)
+                L[u] = q[0]
+                acc += q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7]
+            if upto >= 4:
+                t = K.turn_terms(Su, seg[u], cs, u)
+                acc += t[0] + t[1] + t[2] + t[3]
+        if upto >= 5 and U > 1:
+            K.clock_positions(S[p], L, seg, cs.synchronous, cs.speed_ratio, act, pos)
+            K.separation_terms(pos, cs.safe_separation, act, pv, pd, True)
+            acc += pd.sum()
+    return acc
+
+
+STAGES = (
+    "arc_length_samples",
+    "sample_terms",
+    "segment_terms",
+    "turn_terms",
+    "clock_positions + separation_terms",
+)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default="paper-single")
+    ap.add_argument("--pop", type=int, default=1024)
+    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--seconds", type=float, default=0.3)
+    a = ap.parse_args()
+    numba.set_num_threads(1)
+    print(
+        f"{a.scenario}, pop {a.pop}, one thread; load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())}"
+    )
+    sc = ue.load_scenario(a.scenario)
+    prob = ue.PlanningProblem(sc, encoding="free")
+    W = prob.decode(np.random.default_rng(0).uniform(prob.lower, prob.upper, (a.pop, prob.dim)))
+    cost = ue.PathCost(sc)
+    cs = cost.compiled
+    C = np.ascontiguousarray(cost.control_points(W))
+    for _ in range(2):  # the bound table is built after the first calls
+        raw, S = K.raw_numba(cs, C)
+    consts, pinv, bounds, frame, _ = K.kernel_tables(cs)
+    nob, nof = K.exact_tables(cs)[2:4]
+    P, U = C.shape[:2]
+    paths = P * U
+    S2 = np.empty_like(S)
+    upto = 5 if U > 1 else 4
+    cum = [0.0] + [
+        cpu_us(lambda k=k: _stages(C, cs, consts, pinv, bounds, frame, S2, k), a.rounds, a.seconds)
+        for k in range(1, upto + 1)
+    ]
+    rows = [(STAGES[k - 1], cum[k] - cum[k - 1]) for k in range(1, upto + 1)]
+    rows += [
+        ("stages 1-%d in one pass" % upto, cum[upto]),
+        (
+            "sample_terms without the bound table",
+            cpu_us(lambda: _stages(C, cs, consts, pinv, nob, nof, S2, 2), a.rounds, a.seconds) - cum[1],
+        ),
+        ("whole kernel (raw_numba)", cpu_us(lambda: K.raw_numba(cs, C), a.rounds, a.seconds)),
+        ("PathCost call", cpu_us(lambda: cost(W), a.rounds, a.seconds)),
+        ("  control_points", cpu_us(lambda: cost.control_points(W), a.rounds, a.seconds)),
+        ("  assemble", cpu_us(lambda: cost.assemble(raw), a.rounds, a.seconds)),
+    ]
+    clear = np.mean([K.terrain_clear(x, y, z - cs.min_clearance, bounds, frame) for x, y, z in S.reshape(-1, 3)])
+    print(f"{'stage':<34} {'us/path':>8}")
+    for name, us in rows:
+        print(f"{name:<34} {us / paths:8.2f}")
+    print(f"samples proven clear by the bound table: {clear:.1%}")
+    print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+
+
+if __name__ == "__main__":
+    main()
