@@ -166,7 +166,13 @@ class FleetTorchEnv(EnvBase):
         if "reward" in extra:
             group["reward"] = extra.pop("reward")
         return TensorDict(
-            {self.group: TensorDict(group, batch_size=o.shape[:2]), "state": o.reshape(n, -1), **extra},
+            # the inner TensorDict on the env's device too: else the outer one moves each of its
+            # tensors again (about 60 us of a 64-copy step)
+            {
+                self.group: TensorDict(group, batch_size=o.shape[:2], device=self.device),
+                "state": o.reshape(n, -1),
+                **extra,
+            },
             batch_size=self.batch_size,
             device=self.device,
         )
