@@ -70,3 +70,7 @@ def test_rl_zoo_command_of_docs_rl_runs_with_one_thread(tmp_path):
     proc = subprocess.run(run, capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert list((tmp_path / "ppo").glob("uavplan-UAVPath-v0_1/*.zip"))
+    from test_rl_zoo import raw_returns_are_logged, zoo_config_is_ours  # test_rl_zoo's checks of a run
+
+    raw_returns_are_logged(tmp_path / "ppo" / "uavplan-UAVPath-v0_1")
+    zoo_config_is_ours(tmp_path / "ppo" / "uavplan-UAVPath-v0_1", "ppo", "uavplan/UAVPath-v0")

@@ -50,22 +50,39 @@ def run_zoo(algo: str, env_id: str, tmp_path, steps: int = 300):
     assert proc.returncode == 0, proc.stderr[-3000:]
     run = tmp_path / algo / f"{env_id.replace('/', '-')}_1"
     assert (run / f"{env_id.replace('/', '-')}.zip").exists()
+    raw_returns_are_logged(run)
+    return run
+
+
+def raw_returns_are_logged(run) -> None:
     returns = []
     for f in run.glob("*.monitor.csv"):
         with open(f, encoding="utf-8") as fh:
             fh.readline()  # the Monitor JSON header
             returns += [float(r["r"]) for r in csv.DictReader(fh)]
     assert returns and np.all(np.asarray(returns) < 0)  # raw returns (= -cost) logged inside VecNormalize
-    return run
 
 
-@pytest.mark.parametrize("algo", sorted(FAST))
-def test_rl_zoo_trains_with_each_hyperparameter_file(algo, tmp_path):
-    run = run_zoo(algo, FAST[algo], tmp_path)
-    # the zoo's own dump of the hyperparameters it used (an OrderedDict, hence the unsafe loader)
-    config = yaml.unsafe_load((run / FAST[algo].replace("/", "-") / "config.yml").read_text())
-    ours = zoo.load_hyperparams(algo, FAST[algo])
+def zoo_config_is_ours(run, algo: str, env_id: str) -> None:
+    """The zoo's own dump of the hyperparameters it used (an OrderedDict, hence the unsafe loader) is
+    our file's entry."""
+    config = yaml.unsafe_load((run / env_id.replace("/", "-") / "config.yml").read_text())
+    ours = zoo.load_hyperparams(algo, env_id)
     assert config["gamma"] == 1.0 and config["n_envs"] == ours["n_envs"] and config["policy"] == ours["policy"]
+
+
+@pytest.mark.parametrize(
+    "algo",
+    [
+        # ppo.yml runs in the default suite as docs/rl.md's command (tests/test_env_examples.py, with the
+        # same checks, on UAVPath-v0); its one-shot entry, a second 10 s rl-zoo3 run, under -m slow
+        pytest.param("ppo", marks=pytest.mark.slow),
+        "sac",
+        "td3",
+    ],
+)
+def test_rl_zoo_trains_with_each_hyperparameter_file(algo, tmp_path):
+    zoo_config_is_ours(run_zoo(algo, FAST[algo], tmp_path), algo, FAST[algo])
 
 
 @pytest.mark.slow
