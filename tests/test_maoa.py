@@ -28,7 +28,9 @@ def _ref(name):
     return reference_finals(ref_gauss_aoa, name, ITERS)
 
 
-@pytest.mark.parametrize("name", ["sphere", "schwefel_2_26", "rosenbrock"])
+# Rosenbrock's 10-D literal loops (about 10 s, needed by no other default test) under -m slow; the
+# sequential mode meets the reference on the sphere and Schwefel 2.26 here and on all three at 30-D there
+@pytest.mark.parametrize("name", ["sphere", "schwefel_2_26", pytest.param("rosenbrock", marks=pytest.mark.slow)])
 def test_sequential_mode_matches_literal_reference(name):
     assert_matches_reference(_ref(name), fast_finals("maoa", name, ITERS, sequential=True))
 
