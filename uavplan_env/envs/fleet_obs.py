@@ -12,8 +12,8 @@ clearance, the same clipping, then float32. Its output equals ``ObservationBuild
 bit (``tests/test_fleet_obs.py``), so the fleet envs' observations do not change; without numba
 (``UAVPLAN_NO_NUMBA``, or numba not installed) the builder itself is called.
 
-Compiled on first use with ``cache=True`` (a second or two, once per machine), like the cost
-kernels.
+Compiled on first use with ``cache=True``, like the cost kernels: once per machine (6 s with
+numba's import on the project's 2-core machine at load 13, 20 December 2026), then a cache load.
 """
 
 from __future__ import annotations
