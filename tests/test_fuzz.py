@@ -629,6 +629,7 @@ _ENV_FIELDS = {
     "terrain_spacing": st.one_of(_FLOATS, st.integers(-1, 3), st.booleans()),
     "n_threats": st.one_of(st.integers(-2, 1002), _HUGE_INTS, _FLOATS),
     "info": st.one_of(st.sampled_from(["flat", "rich"]), st.text(max_size=5)),
+    "kind": st.one_of(st.sampled_from(["mountain", "city", "suburb", "ridge"]), st.text(max_size=6), st.integers()),
     "render_mode": st.one_of(st.none(), st.sampled_from(["rgb_array", "human", "ansi"]), st.text(max_size=4)),
     "bogus": st.integers(),
 }
@@ -639,16 +640,29 @@ _ENV_KWARGS = st.dictionaries(st.sampled_from(sorted(_ENV_FIELDS)), st.none(), m
 )
 
 
+@pytest.fixture(scope="module")
+def warm_env():
+    """An env of each kind built and stepped once before the first timed case (compiles; CASE_SECONDS
+    bounds a case, not numba)."""
+    import gymnasium as gym
+
+    for kind in ("mountain", "city"):
+        env = gym.make("uavplan/UAVPath-v0", randomize=True, kind=kind)
+        env.reset(seed=0)
+        env.step(env.action_space.sample())
+        env.close()
+
+
 @settings(max_examples=60, **SETTINGS)
 @given(kwargs=_ENV_KWARGS)
-def test_fuzz_env_configs(kwargs):
+def test_fuzz_env_configs(warm_env, kwargs):
     _env_case(kwargs)
 
 
 @pytest.mark.slow
 @settings(max_examples=1000, **SETTINGS)
 @given(kwargs=_ENV_KWARGS)
-def test_fuzz_env_configs_slow(kwargs):
+def test_fuzz_env_configs_slow(warm_env, kwargs):
     _env_case(kwargs)
 
 
@@ -738,6 +752,7 @@ def _api_cases() -> dict[str, tuple]:
     single.step(single.action_space.sample()), oneshot.step(oneshot.action_space.sample())
     fv.step(np.zeros((2, fv.n_uav, 3))), pz.step({a: np.zeros(3) for a in pz.agents})
     oneshot.reset(seed=0), fv.reset(seed=0), pz.reset(seed=0)
+    georef = ue.load_scenario("jacksboro-single").georef
     return {
         "World.points_free": (lambda v: w.points_free(v), "P"),
         "World.clearance": (lambda v: w.clearance(v), "P"),
@@ -779,6 +794,11 @@ def _api_cases() -> dict[str, tuple]:
         "FleetVectorEnv num_envs": (lambda v: FleetVectorEnv(v), "num_envs"),
         "FleetParallelEnv step": (lambda v: pz.step({a: v for a in pz.agents} if pz.agents else v), "actions"),
         "FleetParallelEnv reset seed": (lambda v: pz.reset(seed=v), "seed"),
+        "random_scenario kind": (lambda v: ue.random_scenario(0, "easy", kind=v), "kind"),
+        "random_scenario n_uav": (lambda v: ue.random_scenario(0, "easy", v), "n_uav"),
+        "random_scenario difficulty": (lambda v: ue.random_scenario(0, v), "difficulty"),
+        "to_lonlat": (lambda v: ue.to_lonlat(georef, v), "xyz"),
+        "from_lonlat": (lambda v: ue.from_lonlat(georef, v), "lonlatalt"),
     }
 
 
@@ -796,7 +816,8 @@ _API_NAMES = [
     "minimize objective", "create lower", "Optimizer.tell", "UAVPath step", "UAVPathOneShot step",
     "UAVPath reset seed", "UAVPath reset options", "UAVPathVectorEnv reset seed", "FleetVectorEnv step", "FleetVectorEnv step_arrays",
     "FleetVectorEnv reset seed", "FleetVectorEnv reset options", "FleetVectorEnv num_envs",
-    "FleetParallelEnv step", "FleetParallelEnv reset seed",
+    "FleetParallelEnv step", "FleetParallelEnv reset seed", "random_scenario kind", "random_scenario n_uav",
+    "random_scenario difficulty", "to_lonlat", "from_lonlat",
 ]  # fmt: skip
 
 

@@ -37,6 +37,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from uavplan_env._arrays import float_array
 from uavplan_env.errors import MissingExtraError
 from uavplan_env.scenario.fields import MAX_ABS, ScenarioError, as_float, field_error, is_sequence, shorten
 
@@ -156,7 +157,7 @@ def _lonlat_transformer(crs: str, inverse: bool) -> Any:
 
 
 def _points(name: str, value: ArrayLike) -> np.ndarray:
-    a = np.asarray(value, dtype=np.float64)
+    a = float_array(value, name, "an array of shape (..., 3) of real numbers")  # strings, bools, complex: named
     if a.ndim < 1 or a.shape[-1] != 3:
         raise ScenarioError(f"{name}: expected an array of shape (..., 3), got shape {a.shape}")
     return a

@@ -50,6 +50,7 @@ from typing import Any
 
 import numpy as np
 
+from uavplan_env._arrays import short
 from uavplan_env.scenario import HeightGrid, Scenario, ScenarioError
 from uavplan_env.scenario.terrain import Terrain
 
@@ -255,18 +256,20 @@ def random_scenario(
         rng = np.random.default_rng(int(seed_or_generator))
         tag = str(int(seed_or_generator))
     else:
-        raise ValueError(
+        raise ScenarioError(
             f"random_scenario: seed_or_generator: expected an int seed >= 0 or a numpy.random.Generator, "
-            f"got {seed_or_generator!r:.60}"
+            f"got {short(seed_or_generator)}"
         )
     if not isinstance(difficulty, str) or difficulty not in DIFFICULTIES:
-        raise ValueError(f"random_scenario: difficulty: got {difficulty!r:.60}; allowed: {' | '.join(DIFFICULTIES)}")
+        raise ScenarioError(
+            f"random_scenario: difficulty: got {short(difficulty)}; allowed: {' | '.join(DIFFICULTIES)}"
+        )
     if not isinstance(kind, str) or kind not in KINDS:
-        raise ScenarioError(f"random_scenario: kind: got {kind!r:.60}; allowed: {' | '.join(KINDS)}")
+        raise ScenarioError(f"random_scenario: kind: got {short(kind)}; allowed: {' | '.join(KINDS)}")
     if isinstance(n_uav, bool) or not isinstance(n_uav, (int, np.integer)) or not 1 <= n_uav <= MAX_UAV:
-        raise ValueError(f"random_scenario: n_uav: got {n_uav!r:.60}; allowed: an integer in [1, {MAX_UAV}]")
+        raise ScenarioError(f"random_scenario: n_uav: got {short(n_uav)}; allowed: an integer in [1, {MAX_UAV}]")
     if isinstance(max_tries, bool) or not isinstance(max_tries, (int, np.integer)) or max_tries < 1:
-        raise ValueError(f"random_scenario: max_tries: got {max_tries!r}; allowed: an integer >= 1")
+        raise ScenarioError(f"random_scenario: max_tries: got {short(max_tries)}; allowed: an integer >= 1")
     try:  # the Scenario fields' own ranges (one definition): a probe world on the default map
         Scenario(
             starts=np.array([[5.0, 5.0, 50.0]]),
