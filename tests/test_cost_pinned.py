@@ -7,13 +7,14 @@ by this module: ``.venv/bin/python tests/test_cost_pinned.py --write``. A scenar
 settings must still cost exactly that: the numpy reference to the bit, and the numba kernel with the
 same reasons and totals within ``NUMBA_RTOL`` of its pinned ones.
 
-Why the kernel has a tolerance (issue 28): its terrain evaluates the peaks' ``exp(-e)`` by its own
-branch-free polynomial (``_kernels.exp_neg``, which LLVM vectorises; libm's ``exp`` is a call it
-cannot), within 1 ulp of the exact value as libm's is, but not always the same ulp
-(tests/test_kernel_math.py). A height of up to 10 peaks then moves by a few ulps, and a total by
-about 1e-15 of itself (the largest change on these fleets: 2e-16); ``NUMBA_RTOL`` = 1e-12 is a
-thousand times that, and a million times below the 1e-6 that separates costs any optimizer ranks.
-The verdicts are held exactly, here and on the fuzz corpus (tests/test_fuzz.py).
+Why the kernel has a tolerance (issue 28): two of its SIMD-friendly forms round differently from
+the reference. Its terrain evaluates the peaks' ``exp(-e)`` by its own branch-free polynomial
+(``_kernels.exp_neg``, which LLVM vectorises; libm's ``exp`` is a call it cannot), within 1 ulp of
+the exact value as libm's is, but not always the same ulp (tests/test_kernel_math.py): a height of
+up to 10 peaks moves by a few ulps. And a path's length, which places the arc-length samples, is
+summed in 4 running sums (vectorised) instead of one: it moves by a few ulps too, and every sample
+with it, by about 1e-14 of the map. The largest change of a total on these fleets: 1.2e-14 of
+itself; ``NUMBA_RTOL`` = 1e-12 is about a hundred times that. The verdicts are held exactly, here and on the fuzz corpus (tests/test_fuzz.py).
 """
 
 from __future__ import annotations

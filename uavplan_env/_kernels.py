@@ -38,12 +38,14 @@ SIMD (issue 28): the loops that hold most of a path's arithmetic are written wit
 branches so that LLVM runs them 4 doubles at a time (AVX2): the peaks' ``exp(-e)`` over the samples
 the bound table does not clear (:func:`exp_neg`, :func:`sample_terms`), and each radar and no-fly
 zone over all intervals of a path (:func:`radar_zone`, :func:`nofly_zone`, their prefilters as
-masks). Sums keep the reference's order, so the only change of rounding is ``exp_neg``'s.
+masks), and a path's length in 4 running sums (:func:`arc_length_samples`). Other sums keep the
+reference's order, so the changes of rounding are ``exp_neg``'s and the length's.
 
 The approximations: a Gaussian peak whose exponent exceeds ``PEAK_CUTOFF`` (= 36) is skipped,
 changing the terrain height by less than ``h * exp(-36)`` (about 2.3e-14 for h = 100, one ulp of
 100); ``exp_neg`` is within 1 ulp of the exact ``exp(-e)`` (as libm's ``exp`` is, not always on
 the same side: tests/test_kernel_math.py), so heights may differ from the reference by a few ulps
+and the length by a few ulps, moving the samples by about 1e-14 of the map
 (tests/test_cost_pinned.py states the tolerance of the totals; verdicts are held exactly).
 """
 
@@ -577,7 +579,7 @@ def box_out(x: float, y: float, z: float, box: np.ndarray) -> float:
 # uavplan_env.cost, for one path (one fleet for the clock and separation stages); tested stage by
 # stage against it in tests/test_cost_backends.py.
 #: The work arrays of :func:`arc_length_samples` (:func:`arc_work`): the four dense basis-weight
-#: rows, then the dense polyline's x, y, z and its cumulative length, each its own 1-D array.
+#: rows, then the dense polyline's x, y, z and its chord lengths, each its own 1-D array.
 ArcWork = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
@@ -604,9 +606,9 @@ def arc_work(wts: np.ndarray) -> ArcWork:
 def arc_length_samples(Cu: np.ndarray, first: np.ndarray, spans: np.ndarray, work: ArcWork, Su: np.ndarray) -> None:
     """The samples Su (n_samples, 3) equally spaced along the length of one path's spline, from its
     control points Cu (n_control, 3): the dense spline (banded basis ``first``, ``spans`` of the
-    CompiledScenario, its weights in ``work``), its cumulative chord length, inverse interpolation.
-    ``work``: :func:`arc_work` (the weight rows; the dense polyline x, y, z and its cumulative
-    length are written)."""
+    CompiledScenario, its weights in ``work``), its chord lengths, and in one pass their running sum
+    and the inverse interpolation. ``work``: :func:`arc_work` (the weight rows; the dense polyline
+    x, y, z and its chord lengths are written)."""
     n = Su.shape[0]
     M = first.shape[0]
     w0r, w1r, w2r, w3r, dxs, dys, dzs, cum = work
@@ -630,20 +632,41 @@ def arc_length_samples(Cu: np.ndarray, first: np.ndarray, spans: np.ndarray, wor
         ey = dys[i] - dys[i - 1]
         ez = dzs[i] - dzs[i - 1]
         cum[i] = math.sqrt(ex * ex + ey * ey + ez * ez)
-    for i in range(1, M):  # ... then their running sum
-        cum[i] += cum[i - 1]
-    Ld = cum[M - 1]
-    k = 0
-    for j in range(n):
-        s = Ld * (j / (n - 1))
-        while k < M - 2 and cum[k + 1] <= s:
-            k += 1
-        sl = cum[k + 1] - cum[k]
-        f = (s - cum[k]) / sl if sl > 0.0 else 0.0
-        f = min(max(f, 0.0), 1.0)
-        Su[j, 0] = dxs[k] + f * (dxs[k + 1] - dxs[k])
-        Su[j, 1] = dys[k] + f * (dys[k + 1] - dys[k])
-        Su[j, 2] = dzs[k] + f * (dzs[k + 1] - dzs[k])
+    # ... the length in 4 running sums (vectorises; it differs from the one running sum in the
+    # last bits only, and the last sample is clamped to the polyline's end either way) ...
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    a3 = 0.0
+    i = 1
+    while i + 3 < M:
+        a0 += cum[i]
+        a1 += cum[i + 1]
+        a2 += cum[i + 2]
+        a3 += cum[i + 3]
+        i += 4
+    while i < M:
+        a0 += cum[i]
+        i += 1
+    Ld = (a0 + a1) + (a2 + a3)
+    # ... then one pass: the running sum of the chords, each sample emitted on the chord where
+    # the running sum first exceeds its arc length s_j = Ld j / (n - 1) (numpy.searchsorted's
+    # side="right" less one, as the reference), at its fraction of that chord
+    j = 0
+    s = 0.0
+    c0 = 0.0
+    for i in range(1, M):
+        sl = cum[i]
+        c1 = c0 + sl
+        while j < n and (s < c1 or i == M - 1):
+            f = (s - c0) / sl if sl > 0.0 else 0.0
+            f = min(max(f, 0.0), 1.0)
+            Su[j, 0] = dxs[i - 1] + f * (dxs[i] - dxs[i - 1])
+            Su[j, 1] = dys[i - 1] + f * (dys[i] - dys[i - 1])
+            Su[j, 2] = dzs[i - 1] + f * (dzs[i] - dzs[i - 1])
+            j += 1
+            s = Ld * (j / (n - 1))
+        c0 = c1
 
 
 @njit(cache=True, inline="always")
