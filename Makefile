@@ -42,7 +42,7 @@ figures: $(STAMP)
 	$(BIN)/python scripts/make_figures.py
 
 bench-cost: $(STAMP)
-	$(BIN)/python scripts/bench_cost.py --against 015b201
+	$(BIN)/python scripts/bench_cost.py --against fc2171e
 
 bench-optimizers: $(STAMP)
 	$(BIN)/python scripts/bench_optimizers.py
