@@ -13,9 +13,11 @@ error (max, mean), the largest speed and acceleration, per UAV and for the fleet
 the planned against the flown path (top view and altitude profile).
 
 Scale of a unitless scenario: ``--scale`` metres per world unit (default 1: the 100-unit paper
-map becomes a 100 m square); ``--speed`` m/s of a UAV at the fleet speed (default 5 for a unitless
-scenario, the scenario's own speeds for one in metres; each UAV keeps its own speed's ratio). ``--sim-rate`` Hz (default 100,
-RotorPy's) and ``--max-seconds`` (default 3600 simulated seconds per UAV) bound the simulation.
+map becomes a 100 m square); ``--speed`` m/s of a UAV at the fleet speed, at most 15 (default 5
+for a unitless scenario, the scenario's own speeds for one in metres, slowed to at most 15 m/s;
+each UAV keeps its own speed's ratio). ``--sim-rate`` Hz (default 50) and ``--max-seconds``
+(default 3600 simulated seconds per UAV; a longer trajectory is refused before it is flown) bound
+the simulation.
 ``--wind``: none, ``constant:wx,wy,wz`` or ``dryden:wx,wy,wz,sx,sy,sz`` (m/s; Dryden gusts seeded
 by ``--seed``).
 
@@ -125,7 +127,10 @@ def run(args: argparse.Namespace) -> int:
         print(line)
     try:
         flight = fly(sc, ms, S, settings)
-    except ArgumentError as exc:  # e.g. MinSnap found no trajectory through a mission: one line
+    except ArgumentError as exc:  # a flight RotorPy cannot fly or the budget cannot hold: one line
+        field = str(exc).split(":")[0]
+        if field in ("max_seconds", "speed"):  # the simulated-time budget, RotorPy's speed envelope
+            raise usage_error("fly", f"argument --{field.replace('_', '-')}: {exc}") from None
         raise usage_error("fly", f"{exc}; try other --spacing, --tolerance or --speed") from None
     doc = {
         "result_dir": str(args.result_dir),

@@ -2,11 +2,13 @@
 
     python scripts/flight_table.py --runs 1 --out docs/data/flight        # -> flights.csv, flights.md
 
-For each stored ``bench single|multi`` sweep of docs/data (``--sweeps``; default the four of the
+For each stored ``bench single|multi`` sweep of docs/data (``--sweeps``; default the five of the
 built-ins: single = paper-single, single-dense = dense-threats, multi = paper-three,
-multi-crossing = crossing-fleet) and each algorithm, the ``--runs`` lowest-cost runs' best vectors
+multi-crossing = crossing-fleet, single-jacksboro = jacksboro-single) and each algorithm
+(``--algorithms``, default all of the sweep's), the ``--runs`` lowest-cost runs' best vectors
 are decoded in the sweep's encoding and flown by :func:`uavplan_env.flight.flown_verdict` with the
-default settings (missions by the feasibility-keeping simplification, 1 m per unit, 5 m/s, 100 Hz).
+default settings (missions by the feasibility-keeping simplification, 1 m per unit and 5 m/s on
+the unitless maps, jacksboro-single's 20 m/s slowed to RotorPy's 15, 50 Hz).
 Each flight is appended to ``OUT/flights.csv`` as it finishes; a rerun skips the flights already
 there (so an interrupted run resumes). ``OUT/flights.md`` is rendered from the CSV: per scenario
 and algorithm, the share of flown paths feasible as planned and as flown, the tracking errors and
@@ -25,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-SWEEPS = ("single", "single-dense", "multi", "multi-crossing")
+SWEEPS = ("single", "single-dense", "multi", "multi-crossing", "single-jacksboro")
 COLUMNS = [
     "sweep",
     "scenario",
@@ -45,7 +47,7 @@ COLUMNS = [
 ]
 
 
-def jobs(sweeps: list[str], runs: int) -> list[dict]:
+def jobs(sweeps: list[str], runs: int, algorithms: list[str] | None = None) -> list[dict]:
     from baselines.bench.store import read_results
 
     out = []
@@ -55,6 +57,8 @@ def jobs(sweeps: list[str], runs: int) -> list[dict]:
         encoding = meta["fingerprint"].get("encoding", "corridor")
         rows = read_results(d)
         for alg in meta["fingerprint"]["algorithms"]:
+            if algorithms is not None and alg not in algorithms:
+                continue
             rs = sorted((r for r in rows if r["algorithm"] == alg), key=lambda r: float(r["best"]))[:runs]
             for r in rs:
                 out.append({"sweep": sweep, "dir": str(d), "encoding": encoding, "row": r})
@@ -130,6 +134,7 @@ def main() -> int:
         return 0
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sweeps", default=",".join(SWEEPS), help="comma list of docs/data sweeps")
+    p.add_argument("--algorithms", default=None, help="comma list of algorithms to fly (default every one)")
     p.add_argument("--runs", type=int, default=1, help="lowest-cost runs per algorithm to fly (default 1)")
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--out", default="docs/data/flight")
@@ -142,7 +147,8 @@ def main() -> int:
         done = {r["key"] for r in csv.DictReader(path.open())}
     else:
         path.write_text(",".join(COLUMNS) + "\n")
-    todo = [j for j in jobs(a.sweeps.split(","), a.runs) if j["row"]["key"] not in done]
+    only = None if a.algorithms is None else a.algorithms.split(",")
+    todo = [j for j in jobs(a.sweeps.split(","), a.runs, only) if j["row"]["key"] not in done]
     print(f"{len(todo)} flights to fly ({len(done)} done)", file=sys.stderr)
     with ProcessPoolExecutor(a.workers) as pool:
         futures = [pool.submit(fly_one, j) for j in todo]

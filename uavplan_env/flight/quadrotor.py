@@ -3,10 +3,14 @@
 :func:`fly` takes one :class:`~uavplan_env.flight.mission.Mission` per UAV and, for each UAV:
 
 1. scales its points to metres (``settings.scale`` metres per world unit; a scenario in metres,
-   ``Scenario.units == "m"``, has scale 1), merges legs shorter than :data:`MIN_LEG_SECONDS` of flight,
-   splits legs longer than :data:`MAX_LEG_SECONDS` into equal pieces, and builds RotorPy's minimum-snap trajectory through the points
-   (``rotorpy.trajectories.minsnap.MinSnap``: piecewise 7th-order polynomials, time allocated by
-   ``v_avg`` = the UAV's speed in m/s, at rest at start and goal);
+   ``Scenario.units == "m"``, has scale 1) and builds the trajectory (:func:`trajectory`): RotorPy's
+   minimum-snap trajectory (``rotorpy.trajectories.minsnap.MinSnap``: piecewise 7th-order
+   polynomials, each segment timed by its length over the speed) in pieces: a start from rest to
+   the cruise velocity and a stop at the goal at :data:`RAMP_ACCEL`, and the cruise between them
+   (legs shorter than :data:`MIN_LEG_SECONDS` of flight merged, longer than :data:`MAX_LEG_SECONDS`
+   split, :data:`LEGS_PER_PIECE` legs per piece), so the reference flies the UAV's speed instead of
+   overshooting it from rest; a trajectory longer than ``settings.max_seconds`` or faster than
+   RotorPy's envelope (:data:`ROTORPY_AXIS_LIMIT`) is refused before it is flown;
 2. flies it with RotorPy's simulation loop: the ``Multirotor`` quadrotor model (``settings.vehicle``:
    RotorPy's parameter sets ``hummingbird``, 0.5 kg, or ``crazyflie``, 30 g) under the geometric
    SE(3) controller (``SE3Control``, Lee et al. 2010) at ``settings.sim_rate`` Hz, in the wind of
@@ -25,7 +29,8 @@ acceleration, and the fleet's first violation (time, UAV, reason) or None.
 Speeds: ``settings.speed`` is the m/s of a UAV at the fleet-wide speed (``[fleet] speed``); each
 UAV's own speed keeps its ratio to it. Its default is :data:`DEFAULT_SPEED` (5 m/s) for a unitless
 scenario, whose time unit has no length in seconds, and the scenario's own speeds (m/s) for one in
-metres.
+metres, slowed (ratios kept) so that none is over :data:`MAX_SPEED` (``FlightResult.note`` says so);
+an explicit speed over it is refused.
 
 The model is a multirotor. The paper's turn and climb limits (and this suite's defaults) suit
 fixed-wing vehicles too, which this model does not represent: a multirotor can hover and turn on
@@ -55,6 +60,9 @@ from uavplan_env.world.queries import seg_point_d2
 
 __all__ = [
     "DEFAULT_SCALE",
+    "DEFAULT_SIM_RATE",
+    "MAX_SPEED",
+    "Trajectory",
     "DEFAULT_SPEED",
     "FlightResult",
     "FlightSettings",
@@ -62,7 +70,9 @@ __all__ = [
     "VEHICLES",
     "WIND_KINDS",
     "fly",
+    "ramp_length",
     "require_rotorpy",
+    "trajectory",
 ]
 
 #: metres per world unit of a unitless scenario: the 100-unit paper map becomes a 100 m square, the
@@ -70,18 +80,21 @@ __all__ = [
 DEFAULT_SCALE = 1.0
 #: m/s of a UAV at the fleet speed in a unitless scenario (a scenario in metres flies its own speeds)
 DEFAULT_SPEED = 5.0
+#: Simulation (and controller) steps per second: half RotorPy's 100, for km-long missions (a
+#: 30 km jacksboro-single flight is 2,000 simulated seconds). On the paper-single demo of
+#: docs/flight.md, 50 and 100 Hz gave the same verdict, tracking error and first violation (to 0.01 s).
+DEFAULT_SIM_RATE = 50.0
 #: RotorPy's quadrotor parameter sets this module flies (module of rotorpy.vehicles holding ``quad_params``).
 VEHICLES = {"hummingbird": "rotorpy.vehicles.hummingbird_params", "crazyflie": "rotorpy.vehicles.crazyflie_params"}
 #: ``--wind`` kinds: none; constant:wx,wy,wz (m/s); dryden:wx,wy,wz,sx,sy,sz (mean and turbulence, m/s).
 WIND_KINDS = {"none": 0, "constant": 3, "dryden": 6}
-#: Speeds flown are at most this factor of the UAV's speed at the minimum-snap segments' midpoints
-#: (RotorPy's v_max): a rest-to-rest 7th-order segment peaks at 35/16 of its mean speed.
+#: Speeds flown are at most this factor of the cruise speed at the minimum-snap segments' midpoints
+#: (RotorPy's v_max, a bound on each axis; loose: the speed checks are on the whole trajectory).
 V_MAX_FACTOR = 4.0
 #: Legs of a mission shorter than this many seconds of flight are merged before the minimum-snap
 #: fit (the point between them is dropped; start and goal stay): MinSnap allocates each leg its length
 #: over the speed, and a polynomial that must stop within a fraction of a second swings wildly (on a
-#: paper-single plan, a 1.9 m last leg after a 26 m one asked for 135 m/s at 5 m/s; merged below 2 s,
-#: the reference peaks at 9 m/s).
+#: paper-single plan, a 1.9 m last leg after a 26 m one asked for 135 m/s at 5 m/s).
 MIN_LEG_SECONDS = 2.0
 #: Legs longer than this many seconds of flight are split into equal pieces on the leg (the
 #: trajectory still passes every mission point, and follows the straight legs closer): MinSnap's
@@ -91,6 +104,25 @@ MAX_LEG_SECONDS = 10.0
 #: ... and never shorter than this (metres): RotorPy's MinSnap drops such points itself but then
 #: mis-allocates the segment times.
 MIN_LEG_M = 0.15
+#: Peak acceleration of the start and the stop, m/s^2 (18/7 = 2.57, about a quarter of g). MinSnap
+#: gives every segment the same mean speed, so a trajectory from rest must overshoot it in its first
+#: segment (on a jacksboro-single mission at 12 m/s the reference reached 21.9 m/s 8 s in, and
+#: RotorPy stopped the run). So the trajectory is MinSnap pieces: a start from rest to the cruise
+#: velocity along the first :func:`ramp_length` metres of the mission, the cruise (entered and left
+#: at the cruise velocity along the path), and a stop at the goal; MinSnap's zero acceleration and
+#: jerk at the ends of each piece make the joints smooth. On a straight leg a start is one segment
+#: whose speed is the quintic smootherstep 10s^3 - 15s^4 + 6s^5 (s = t / T), whose acceleration
+#: peaks at 15/8 of speed over time.
+RAMP_ACCEL = 18.0 / 7.0
+#: Legs of the cruise per MinSnap piece (:func:`_chunks`).
+LEGS_PER_PIECE = 16
+#: RotorPy ends a run faster than this on any axis as out of control (``rotorpy.simulate.safety_exit``), m/s.
+ROTORPY_AXIS_LIMIT = 20.0
+#: The fastest cruise speed flown, m/s: the corners of the trajectory and the controller's lag add
+#: a few m/s to the cruise (a 15 m/s jacksboro-single flight peaks near 17 m/s), and RotorPy stops at
+#: :data:`ROTORPY_AXIS_LIMIT`. A scenario in metres whose UAVs are faster (jacksboro-single: 20 m/s,
+#: a fixed-wing speed) is flown at this speed, the UAVs' ratios kept; a faster ``speed`` is refused.
+MAX_SPEED = 15.0
 
 
 def require_rotorpy() -> Any:
@@ -138,7 +170,7 @@ class FlightSettings:
 
     scale: float = DEFAULT_SCALE
     speed: float | None = None
-    sim_rate: float = 100.0
+    sim_rate: float = DEFAULT_SIM_RATE
     max_seconds: float = 3600.0
     wind: str = "none"
     vehicle: str = "hummingbird"
@@ -149,6 +181,11 @@ class FlightSettings:
         s(self, "scale", _finite_positive("scale", self.scale, "metres per world unit"))
         if self.speed is not None:
             s(self, "speed", _finite_positive("speed", self.speed, "m/s"))
+            if self.speed > MAX_SPEED:
+                raise ArgumentError(
+                    f"speed: got {self.speed!r}; allowed: a finite number in (0, {MAX_SPEED:g}] (m/s; RotorPy stops "
+                    f"a run faster than {ROTORPY_AXIS_LIMIT:g} m/s on an axis)"
+                )
         rate = _finite_positive("sim_rate", self.sim_rate, "Hz")
         if not 20 <= rate <= 1000:
             raise ArgumentError(f"sim_rate: got {self.sim_rate!r}; allowed: a number in [20, 1000] (Hz)")
@@ -224,6 +261,7 @@ class FlightResult:
     scale: float
     settings: FlightSettings
     missions: list[Mission] = field(default_factory=list)
+    note: str = ""
 
     @property
     def tracking_error_max(self) -> float:
@@ -249,6 +287,7 @@ class FlightResult:
             "max_accel_m_s2": max(p["max_accel_m_s2"] for p in per),
             "scale_m_per_unit": self.scale,
             "settings": asdict(self.settings),
+            "speed_note": self.note,
             "model": "RotorPy Multirotor (quadrotor) + SE3Control, minimum-snap trajectory (MinSnap)",
             "per_uav": per,
             "missions": [m.as_dict() for m in self.missions],
@@ -302,49 +341,180 @@ def _split_long(P: np.ndarray, longest: float) -> np.ndarray:
     return np.concatenate(out)
 
 
+def ramp_length(speed: float) -> float:
+    """Metres a start from rest to ``speed`` m/s (or a stop from it) takes at :data:`RAMP_ACCEL` peak
+    acceleration: the smootherstep covers ``speed * T / 2`` in ``T = 15/8 * speed / RAMP_ACCEL``."""
+    return 15.0 / 16.0 * speed**2 / RAMP_ACCEL
+
+
+def _arc(P: np.ndarray) -> np.ndarray:
+    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))])
+
+
+def _cut(P: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The polyline P (k, 3) cut at arc length ``s`` (0 < s < length): (head, tail, the unit direction
+    of the leg at the cut); the cut point ends the head and starts the tail."""
+    cum = _arc(P)
+    i = min(int(np.searchsorted(cum, s, side="right")) - 1, P.shape[0] - 2)
+    u = (P[i + 1] - P[i]) / (cum[i + 1] - cum[i])
+    c = P[i] + (s - cum[i]) * u
+    return np.vstack([P[: i + 1], c]), np.vstack([c, P[i + 1 :]]), u
+
+
+def _chunks(P: np.ndarray, u_start: np.ndarray, u_end: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """The cruise polyline P (k, 3) in pieces of :data:`LEGS_PER_PIECE` legs, cut at the middle of
+    a leg: [(points, direction in, direction out), ...]. On a straight leg at the cruise speed the
+    acceleration and jerk are zero, as MinSnap makes them at a piece's ends, so the pieces join
+    where the single trajectory would pass anyway; each piece's quadratic program stays small
+    (one over a 30 km mission's 225 legs took a minute)."""
+    n = P.shape[0] - 1
+    out = []
+    first, c, ua = 0, P[0], u_start
+    for i in range(LEGS_PER_PIECE, n - LEGS_PER_PIECE // 2, LEGS_PER_PIECE):
+        ub = (P[i + 1] - P[i]) / np.linalg.norm(P[i + 1] - P[i])
+        mid = 0.5 * (P[i] + P[i + 1])
+        out.append((np.vstack([c, P[first + 1 : i + 1], mid]), ua, ub))
+        first, c, ua = i, mid, ub
+    out.append((np.vstack([c, P[first + 1 :]]), ua, u_end))
+    return out
+
+
+class Trajectory:
+    """RotorPy MinSnap pieces flown one after another, with RotorPy's trajectory interface
+    (``update(t)`` -> flat outputs; ``t_keyframes``, s, the times of every piece's points). Each
+    piece starts where the one before ends, at its end velocity, with zero acceleration and jerk."""
+
+    def __init__(self, pieces: list[Any]) -> None:
+        self.pieces = pieces
+        ends = np.cumsum([float(p.t_keyframes[-1]) for p in pieces])
+        self.starts = np.concatenate([[0.0], ends[:-1]])
+        self.t_keyframes = np.concatenate(
+            [
+                p.t_keyframes[: None if k == len(pieces) - 1 else -1] + t0
+                for k, (p, t0) in enumerate(zip(pieces, self.starts, strict=True))
+            ]
+        )
+
+    @property
+    def duration(self) -> float:
+        return float(self.t_keyframes[-1])
+
+    def finite(self) -> bool:
+        return all(np.all(np.isfinite(p.x_poly)) for p in self.pieces)
+
+    def update(self, t: float) -> dict[str, Any]:
+        k = min(max(int(np.searchsorted(self.starts, t, side="right")) - 1, 0), len(self.pieces) - 1)
+        return self.pieces[k].update(t - self.starts[k])
+
+    def max_axis_speed(self, per_segment: int = 64) -> float:
+        """The largest |velocity| on any axis of the whole trajectory (each segment's velocity
+        polynomial at ``per_segment`` times), m/s."""
+        top = 0.0
+        for p in self.pieces:
+            for i, dt in enumerate(np.atleast_1d(p.delta_t)):
+                t = np.linspace(0.0, dt, per_segment)
+                top = max(top, max(float(np.abs(np.polyval(p.x_dot_poly[i, j], t)).max()) for j in range(3)))
+        return top
+
+
+def trajectory(P: np.ndarray, speed: float) -> tuple[Trajectory, float]:
+    """(trajectory, cruise speed m/s) through the mission points ``P`` (k >= 2, 3) metres at
+    ``speed`` m/s: a start from rest over :func:`ramp_length` metres, the cruise, a stop at the
+    goal (:data:`RAMP_ACCEL`), each one RotorPy ``MinSnap``; the cruise's legs merged below
+    :data:`MIN_LEG_SECONDS` and split above :data:`MAX_LEG_SECONDS` of flight. A mission too short
+    for a start, a cruise and a stop of equal length is flown slower so that they fit. Raises
+    :class:`ArgumentError` when MinSnap finds no trajectory."""
+    from rotorpy.trajectories.minsnap import MinSnap
+
+    P = _merge_close(P, max(MIN_LEG_M, MIN_LEG_SECONDS * speed))
+    if P.shape[0] < 2:  # start on the goal: hover there
+        P = np.vstack([P[:1], P[:1] + [0.0, 0.0, 2 * MIN_LEG_M]])
+    length = float(_arc(P)[-1])
+    v = min(speed, math.sqrt(length / (3 * ramp_length(1.0))))  # a start, a cruise and a stop of equal length
+    d = ramp_length(v)
+
+    def minsnap(Q: np.ndarray, v_avg: float, **kw: Any) -> Any:
+        try:  # MinSnap indexes its QP solution without checking it: a failed solve is a TypeError
+            return MinSnap(Q, v_avg=v_avg, v_max=V_MAX_FACTOR * v, verbose=False, **kw)
+        except TypeError:
+            return None
+
+    if d < 10 * MIN_LEG_M:  # a hop of a metre or so: one MinSnap from rest to rest
+        pieces = [minsnap(P, v)]
+    else:
+        head, rest, u0 = _cut(P, d)
+        body, tail, u1 = _cut(rest, float(_arc(rest)[-1]) - d)
+        shortest = max(MIN_LEG_M, 0.5 * MIN_LEG_SECONDS * v)
+        body = _split_long(_merge_close(body, max(MIN_LEG_M, MIN_LEG_SECONDS * v)), MAX_LEG_SECONDS * v)
+        pieces = [minsnap(_merge_close(head, shortest), 0.5 * v, v_end=v * u0)]
+        for Q, ua, ub in _chunks(body, u0, u1):
+            pieces.append(minsnap(Q, v, v_start=v * ua, v_end=v * ub))
+        pieces.append(minsnap(_merge_close(tail, shortest), 0.5 * v, v_start=v * u1))
+    if any(p is None for p in pieces) or not Trajectory(pieces).finite():
+        raise ArgumentError(f"RotorPy's MinSnap found no trajectory through the mission's {P.shape[0]} points")
+    return Trajectory(pieces), v
+
+
 def _fly_one(
     m: Mission, speed_ms: float, scale: float, origin: np.ndarray, settings: FlightSettings, planned_m: np.ndarray
 ) -> UAVFlight:
     import importlib
 
     from rotorpy.controllers.quadrotor_control import SE3Control
-    from rotorpy.trajectories.minsnap import MinSnap
     from rotorpy.vehicles.multirotor import Multirotor
 
     params = importlib.import_module(VEHICLES[settings.vehicle]).quad_params
-    P = _merge_close((m.points - origin) * scale, max(MIN_LEG_M, MIN_LEG_SECONDS * speed_ms))
-    if P.shape[0] < 2:  # start on the goal: hover there
-        P = np.vstack([P[:1], P[:1] + [0.0, 0.0, 2 * MIN_LEG_M]])
-    P = _split_long(P, MAX_LEG_SECONDS * speed_ms)
-    try:  # MinSnap indexes its QP solution without checking it: a failed solve is a TypeError
-        traj = MinSnap(P, v_avg=speed_ms, v_max=V_MAX_FACTOR * speed_ms, verbose=False)
-    except TypeError:
-        traj = None
-    if traj is None or not np.all(np.isfinite(traj.x_poly)):
-        raise ArgumentError(f"UAV {m.uav}: RotorPy's MinSnap found no trajectory through the mission's {len(P)} points")
-    duration = float(traj.t_keyframes[-1])
-    vehicle = Multirotor(params, initial_state={**_initial_state(params), "x": P[0].copy()})
+    P = (m.points - origin) * scale
+    try:
+        traj, v = trajectory(P, speed_ms)
+    except ArgumentError as exc:
+        raise ArgumentError(f"UAV {m.uav}: {exc}") from None
+    duration = traj.duration
+    if duration > settings.max_seconds:
+        raise ArgumentError(
+            f"max_seconds: UAV {m.uav}'s trajectory takes {duration:.0f} simulated s at {v:.3g} m/s; "
+            f"allowed: --max-seconds of at least that (now {settings.max_seconds:g}), or a faster --speed"
+        )
+    peak = traj.max_axis_speed()
+    if peak > ROTORPY_AXIS_LIMIT:
+        raise ArgumentError(
+            f"speed: UAV {m.uav}'s trajectory reaches {peak:.1f} m/s on an axis at {v:.3g} m/s, over RotorPy's "
+            f"{ROTORPY_AXIS_LIMIT:g} m/s limit; allowed: a slower --speed"
+        )
+    vehicle = Multirotor(
+        params,
+        initial_state={**_initial_state(params), "x": P[0].copy()},
+        # solve_ivp's first step: the simulation step, at most twice the motor time constant (an
+        # explicit RK45 step is stable up to ~3.3 of it); saves its initial-step search per step
+        integrator_kwargs={"method": "RK45", "first_step": min(1.0 / settings.sim_rate, 2.0 * params["tau_m"])},
+    )
     # hover-at-goal ends the run; the cap bounds it (the trajectory and a settling margin)
     t_final = min(settings.max_seconds, 1.2 * duration + 10.0)
     res = _simulate(vehicle, SE3Control(params), traj, _wind_profile(settings, settings.sim_rate), t_final, settings)
     t = np.asarray(res["time"], dtype=float)
     X, V, R = res["x"], res["v"], res["ref"]
     acc = np.linalg.norm(np.gradient(V, t, axis=0), axis=1) if t.size > 1 else np.zeros(t.size)
-    seg = np.diff(planned_m, axis=0)
-    dev = np.sqrt(seg_point_d2(planned_m[None, :-1], seg[None], X[:, None]).min(axis=1))
     return UAVFlight(
         uav=m.uav,
         time=t,
         flown=X / scale + origin,
         reference=R / scale + origin,
         tracking_error=np.linalg.norm(X - R, axis=1),
-        deviation=dev,
+        deviation=_deviation(planned_m, X),
         speed=np.linalg.norm(V, axis=1),
         accel=acc,
         exit=str(res["exit"].value),
         duration=duration,
-        speed_ms=speed_ms,
+        speed_ms=v,
     )
+
+
+def _deviation(planned: np.ndarray, X: np.ndarray, block: int = 2048) -> np.ndarray:
+    """(N,) distance of each flown state X (N, 3) to the polyline ``planned`` (n, 3), in blocks of
+    states (a 30-minute flight at 100 Hz against 300 samples would be a 1.3 GB array at once)."""
+    seg = np.diff(planned, axis=0)[None]
+    out = [seg_point_d2(planned[None, :-1], seg, X[i : i + block, None]).min(axis=1) for i in range(0, len(X), block)]
+    return np.sqrt(np.concatenate(out)) if out else np.zeros(0)
 
 
 def _simulate(vehicle: Any, controller: Any, traj: Any, wind: Any, t_final: float, settings: FlightSettings) -> dict:
@@ -425,6 +595,14 @@ def fly(
     speeds = v_units * factor
     if not np.all(np.isfinite(speeds) & (speeds > 0)):
         raise ArgumentError(f"speed: the UAVs would fly at {speeds.tolist()} m/s; allowed: finite speeds > 0")
+    note = ""
+    if speeds.max() > MAX_SPEED:
+        if speed is not None:
+            raise ArgumentError(
+                f"speed: the UAVs would fly at up to {speeds.max():.3g} m/s; allowed: at most {MAX_SPEED:g} m/s"
+            )
+        note = f"flown at {MAX_SPEED / speeds.max():.3g} of the scenario's speeds (at most {MAX_SPEED:g} m/s)"
+        speeds = speeds * (MAX_SPEED / speeds.max())
     flights = []
     with _legacy_seed(int(settings.seed)):
         for m, v in zip(missions, speeds, strict=True):
@@ -469,7 +647,7 @@ def fly(
                 }
             )
     first_v = min(violations, key=lambda v: float(v["time"])) if violations else None
-    return FlightResult(flights, first_v is None, first_v, scale, settings, list(missions))
+    return FlightResult(flights, first_v is None, first_v, scale, settings, list(missions), note)
 
 
 def _violation(f: UAVFlight, i: int, reason: str) -> dict[str, Any]:
