@@ -83,8 +83,10 @@ def test_a_fleet_is_checked_on_the_shared_clock() -> None:
     r = fly(sc, missions(sc, S, spacing=10.0), S, FAST)
     v = r.violation
     assert not r.feasible and v["reason"] == "separation" and v["uav"] == [0, 1]
-    # head-on along one line, symmetric: closer than 5 m just before they meet at t = 3 s
-    assert 2.0 < v["time"] < 3.0 and v["distance"] < 5.0
+    # head-on along one line, symmetric: each is 2.5 m from the middle (5 m apart) after 12.5 m, the
+    # 9.1 m start (3.65 s) and 3.4 m of cruise at 5 m/s: at 4.32 s on the reference, the flight a
+    # little later (it lags); they meet at 4.82 s, half the trajectory
+    assert 4.3 < v["time"] < 4.8 and v["distance"] < 5.0
 
 
 def test_settings_refuse_bad_values() -> None:
