@@ -16,7 +16,15 @@ class                built-in base     raised for
 
 from __future__ import annotations
 
-__all__ = ["BaselinesError", "BenchError", "BudgetExceeded", "IndicatorError", "MissingExtra", "ModelTrustError"]
+__all__ = [
+    "BaselinesError",
+    "BenchError",
+    "BudgetExceeded",
+    "IndicatorError",
+    "MissingExtra",
+    "ModelTrustError",
+    "option_name",
+]
 
 
 class BaselinesError(Exception):
@@ -42,3 +50,10 @@ class MissingExtra(BaselinesError, ImportError):
 
 class IndicatorError(BaselinesError, ValueError):
     """A front or reference point a quality indicator cannot take (non-finite, unbounded, empty)."""
+
+
+def option_name(exc: Exception) -> str:
+    """The command-line option spelling of the field a settings error names first (``"max_seconds:
+    got ..."`` -> ``"max-seconds"``): the library's errors start with the field, the CLI's lines
+    with ``argument --<option>``."""
+    return str(exc).split(":")[0].replace("_", "-")

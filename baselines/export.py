@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from baselines.cliargs import describe, out_dir_problem
+from baselines.errors import option_name
 
 FORMAT_NAMES = ("qgc-plan", "wpl", "geojson", "kml", "csv")
 
@@ -228,7 +229,7 @@ def make_missions(cmd: str, sc: Any, S: np.ndarray, args: argparse.Namespace) ->
     try:
         return missions(sc, S, spacing=args.spacing, tolerance=args.tolerance)
     except ArgumentError as exc:
-        raise usage_error(cmd, f"argument --{str(exc).split(':')[0]}: {exc}") from None
+        raise usage_error(cmd, f"argument --{option_name(exc)}: {exc}") from None
 
 
 def describe_missions(ms: list, metres: float) -> list[str]:

@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from baselines.cliargs import describe, nonnegative_int, out_dir_problem
+from baselines.errors import option_name
 from baselines.export import (
     add_path_arguments,
     check_scale,
@@ -95,7 +96,7 @@ def settings_from(cmd: str, args: argparse.Namespace, sc: Any) -> Any:
             seed=args.seed,
         )
     except ArgumentError as exc:
-        raise usage_error(cmd, f"argument --{str(exc).split(':')[0].replace('_', '-')}: {exc}") from None
+        raise usage_error(cmd, f"argument --{option_name(exc)}: {exc}") from None
     return s
 
 
@@ -121,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         ms = missions(sc, S, spacing=args.spacing, tolerance=args.tolerance)
     except ArgumentError as exc:
-        raise usage_error("fly", f"argument --{str(exc).split(':')[0]}: {exc}") from None
+        raise usage_error("fly", f"argument --{option_name(exc)}: {exc}") from None
     scale = settings.scale_for(sc)
     for line in describe_missions(ms, scale):
         print(line)

@@ -52,6 +52,7 @@ from pathlib import Path
 import numpy as np
 
 from baselines.cliargs import bounded_int, describe, nonnegative_int, out_dir_problem, positive_int
+from baselines.errors import option_name
 
 #: Exit status of a planner that found no path for some UAV (result.json then has ``found: false``).
 NOT_FOUND = 3
@@ -269,7 +270,7 @@ def _check_planner_settings(args: argparse.Namespace, planner_name: str) -> None
             seed=args.seed,
         )
     except ValueError as exc:
-        raise _usage(f"argument --{str(exc).split(':')[0].replace('_', '-')}: {exc}") from None
+        raise _usage(f"argument --{option_name(exc)}: {exc}") from None
     if planner_name == "prmstar" and args.objective != "length":
         from baselines.planners.sampling import PRM_OBJECTIVE_ERROR
 

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from baselines.bench.spec import BenchError
+from baselines.errors import option_name
 
 __all__ = ["FLY_COLUMNS", "add_fly_arguments", "fly_extras", "fly_options", "fly_section"]
 
@@ -70,7 +71,7 @@ def fly_options(args: Any) -> dict[str, Any] | None:
     try:
         s = FlightSettings(**kw)
     except ArgumentError as exc:
-        raise BenchError(f"--fly-{str(exc).split(':')[0]}: {exc}") from None
+        raise BenchError(f"--fly-{option_name(exc)}: {exc}") from None
     return {"scale": s.scale, "speed": s.speed, "sim_rate": s.sim_rate, "max_seconds": s.max_seconds}
 
 

@@ -44,6 +44,7 @@ from baselines.bench.tasks import (
     resolve_scenario,
     scenario_task,
 )
+from baselines.errors import option_name
 from uavplan_env.cost.problem import DEFAULT_ENCODING, ENCODINGS
 from uavplan_env.terms import TERMS
 
@@ -152,7 +153,7 @@ def planner_options(args: Any, planner_names: list[str], scenarios: list[str]) -
     try:
         PlannerSettings(**opts, seed=0)
     except ValueError as exc:
-        raise BenchError(f"--{str(exc).split(':')[0].replace('_', '-')}: {exc}") from None
+        raise BenchError(f"--{option_name(exc)}: {exc}") from None
     if any(n.split("+")[0] == "prmstar" for n in planner_names) and args.objective != "length":
         from baselines.planners.sampling import PRM_OBJECTIVE_ERROR
 
