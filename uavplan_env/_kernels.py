@@ -618,14 +618,15 @@ def arc_length_samples(Cu: np.ndarray, first: np.ndarray, spans: np.ndarray, wor
         c1x, c1y, c1z = Cu[f0 + 1, 0], Cu[f0 + 1, 1], Cu[f0 + 1, 2]
         c2x, c2y, c2z = Cu[f0 + 2, 0], Cu[f0 + 2, 1], Cu[f0 + 2, 2]
         c3x, c3y, c3z = Cu[f0 + 3, 0], Cu[f0 + 3, 1], Cu[f0 + 3, 2]
-        for i in range(spans[b], spans[b + 1]):
-            w0 = w0r[i]
-            w1 = w1r[i]
-            w2 = w2r[i]
-            w3 = w3r[i]
-            dxs[i] = w0 * c0x + w1 * c1x + w2 * c2x + w3 * c3x
-            dys[i] = w0 * c0y + w1 * c1y + w2 * c2y + w3 * c3y
-            dzs[i] = w0 * c0z + w1 * c1z + w2 * c2z + w3 * c3z
+        for i0 in range(spans[b], spans[b + 1]):
+            r = np.uint64(i0)  # an unsigned index: no wraparound select per access (which blocks SIMD)
+            w0 = w0r[r]
+            w1 = w1r[r]
+            w2 = w2r[r]
+            w3 = w3r[r]
+            dxs[r] = w0 * c0x + w1 * c1x + w2 * c2x + w3 * c3x
+            dys[r] = w0 * c0y + w1 * c1y + w2 * c2y + w3 * c3y
+            dzs[r] = w0 * c0z + w1 * c1z + w2 * c2z + w3 * c3z
     cum[0] = 0.0
     for i in range(1, M):  # chord lengths first (no carried dependency: vectorises) ...
         ex = dxs[i] - dxs[i - 1]
