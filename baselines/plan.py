@@ -746,11 +746,9 @@ def _refine(args, sc, problem, say):
             problem,
             starts,
             optimizer_name,
-            seed=args.seed,
-            max_evals=max_evals,
-            pop_size=args.pop_size,
-            callback=callback,
-            params=params,
+            hybrid.RefineOptions(
+                seed=args.seed, max_evals=max_evals, pop_size=args.pop_size, callback=callback, params=params
+            ),
         )
     finally:
         bar.close()

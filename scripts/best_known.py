@@ -26,7 +26,6 @@ import datetime
 import json
 import os
 import shlex
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -36,24 +35,18 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from plan_process import run_plan  # noqa: E402  (scripts/plan_process.py: this script's directory is on sys.path)
+
 from baselines.planners.best_known import BEST_KNOWN_DIR, load_entry, rescore, write_table  # noqa: E402
 
 
 def run_candidate(scenario: str, agent: str, seed: int, extra: list[str], out: Path) -> tuple[str, dict | None]:
     """Run one ``uavplan plan`` command; -> (the command as a user types it, its result.json or None)."""
-    argv = ["plan", "--scenario", scenario, "--algorithm", agent, "--seed", str(seed), *extra]
-    command = "uavplan " + " ".join(shlex.quote(a) for a in argv)
-    proc = subprocess.run(
-        [sys.executable, "-m", "baselines.cli", *argv, "--no-pictures", "--quiet", "--out", str(out)],
-        cwd=ROOT,
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
-        capture_output=True,
-        text=True,
-    )
+    command, proc, result = run_plan(scenario, agent, seed, extra, out)
     if proc.returncode != 0:
         print(f"  failed ({proc.returncode}): {proc.stderr.strip().splitlines()[-1:]}", flush=True)
         return command, None
-    return command, json.loads((out / "result.json").read_text())
+    return command, result
 
 
 def record_from(result: dict, command: str, agent: str, seed: int) -> dict:

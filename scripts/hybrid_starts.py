@@ -1,5 +1,6 @@
 """Which start a hybrid's refinement should take: the planner's path, the straight segment, or a race of
-both (:func:`baselines.planners.hybrid.race`) at several probe shares, on the same planner paths and
+both (:func:`baselines.planners.hybrid.race`) at several probe shares (one for both starts, or
+PLANNER/STRAIGHT: the default ``0.15/0.25`` is ``hybrid.PROBE_SHARES``), on the same planner paths and
 seeds. Per scenario, ``--runs`` ``rrtstar`` plans (``--time-limit`` s, objective length, one process:
 OMPL honours only the first seed, so the paths are samples, docs/planners.md), then ``cmaes`` from
 each start for ``--max-evals`` evaluations (population 30, sigma0 0.05, no restarts: the hybrid's
@@ -7,6 +8,8 @@ defaults). One JSON line per (scenario, run) to ``--out`` at once; the table of 
 
     .venv/bin/python scripts/hybrid_starts.py --out out/hybrid-starts.jsonl \\
         --at-most paper-single=136,dense-threats=139
+    .venv/bin/python scripts/hybrid_starts.py --runs 20 --time-limit 0.3 --out out/hybrid-starts-0.3s.jsonl \\
+        --at-most paper-single=136,dense-threats=139   # rougher planner paths, as under load
 """
 
 from __future__ import annotations
@@ -35,12 +38,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--runs", type=int, default=10)
     p.add_argument("--time-limit", type=float, default=1.0)
     p.add_argument("--max-evals", type=int, default=9000)
-    p.add_argument("--shares", default="0.15,0.25,0.3333", help="probe shares of the races, comma-separated")
+    p.add_argument(
+        "--shares",
+        default="0.3333,0.2,0.15/0.25",
+        help="probe shares of the races, comma-separated: one for both starts, or PLANNER/STRAIGHT",
+    )
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--at-most", default="", help="SCENARIO=VALUE,...: count the runs at or below VALUE")
     args = p.parse_args(argv)
     at_most = {k: float(v) for k, _, v in (kv.partition("=") for kv in args.at_most.split(",") if kv)}
-    shares = [float(v) for v in args.shares.split(",")]
+    shares = [tuple(float(x) for x in v.split("/")) for v in args.shares.split(",")]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     lines = []
     params = hybrid.refine_params("cmaes")
@@ -61,19 +68,16 @@ def main(argv: list[str] | None = None) -> int:
                     "final": {},
                 }
                 for label, S, share in [("planner", a[None], None), ("straight", b[None], None)] + [
-                    (f"race {s:g}", hybrid.hybrid_starts(prob, planned), s) for s in shares
+                    ("race " + "/".join(f"{x:g}" for x in s), hybrid.hybrid_starts(prob, planned), s) for s in shares
                 ]:
-                    share = share if len(S) > 1 else None
+                    share = (share * 2 if len(share) == 1 else share) if share is not None and len(S) > 1 else None
                     r = hybrid.race(
                         prob.objective,
                         prob.lower,
                         prob.upper,
                         S,
                         "cmaes",
-                        seed=k,
-                        max_evals=args.max_evals,
-                        pop_size=30,
-                        params=params,
+                        hybrid.RefineOptions(seed=k, max_evals=args.max_evals, pop_size=30, params=params),
                         probe_share=share,
                     )
                     line["final"][label] = float(r.fun)

@@ -18,13 +18,11 @@ import json
 import os
 import shlex
 import statistics
-import subprocess
-import sys
 import tempfile
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from plan_process import run_plan  # scripts/plan_process.py (this script's directory is on sys.path)
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -38,19 +36,9 @@ def parse_seeds(text: str) -> list[int]:
 
 def run_one(scenario: str, algorithm: str, seed: int, extra: list[str]) -> dict:
     """One ``uavplan plan`` process -> its line: command, cost, verdict, budget, wall seconds, load."""
-    argv = ["plan", "--scenario", scenario, "--algorithm", algorithm, "--seed", str(seed), *extra]
-    command = "uavplan " + " ".join(shlex.quote(a) for a in argv)
     start = datetime.datetime.now(datetime.UTC)
     with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "out"
-        proc = subprocess.run(
-            [sys.executable, "-m", "baselines.cli", *argv, "--no-pictures", "--quiet", "--out", str(out)],
-            cwd=ROOT,
-            env={**os.environ, "PYTHONPATH": str(ROOT)},
-            capture_output=True,
-            text=True,
-        )
-        result = json.loads((out / "result.json").read_text()) if (out / "result.json").exists() else None
+        command, proc, result = run_plan(scenario, algorithm, seed, extra, Path(tmp) / "out")
     line: dict = {
         "scenario": scenario,
         "seed": seed,

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -57,7 +58,9 @@ def test_refine_is_never_worse_than_its_start_and_is_reproducible(optimizer):
     sc = pillar_world()
     prob = ue.PlanningProblem(sc)
     runs = [
-        hybrid.plan_hybrid(f"astar+{optimizer}", prob, resolution=4.0, seed=3, max_evals=300, pop_size=10)
+        hybrid.plan_hybrid(
+            f"astar+{optimizer}", prob, resolution=4.0, options=hybrid.RefineOptions(seed=3, max_evals=300, pop_size=10)
+        )
         for _ in range(2)
     ]
     r = runs[0]
@@ -84,6 +87,8 @@ def test_plan_cli_hybrid_charges_both_budgets_and_init_from_refines_it(tmp_path)
     assert r["hybrid"]["planner"] == "astar" and r["hybrid"]["optimizer"] == "cmaes"
     race = r["hybrid"]["race"]  # the planner's path raced against the straight segment
     assert race["starts"] == ["planner", "straight"] and sum(run["evaluations"] for run in race["runs"]) == 400
+    assert [run["probe"] for run in race["runs"]] == [60, 100]  # hybrid.PROBE_SHARES of the 400
+    assert race["runs"][1 - race["winner"]]["evaluations"] <= race["runs"][1 - race["winner"]]["probe"]
     assert r["total_cost"] <= r["hybrid"]["start"]["total_cost"] and "polyline" in r
     again = ue.PathCost(sc)(np.array(r["waypoints"])[None])
     assert np.isclose(r["total_cost"], float(again.total[0]), rtol=1e-12)
@@ -130,19 +135,66 @@ def test_race_continues_the_better_start_and_spends_the_budget_exactly():
         return np.sum((np.atleast_2d(X) - opt) ** 2, axis=1)
 
     starts = np.stack([np.full(6, 0.95), opt + 0.01])
-    runs = [
-        hybrid.race(f, lo, hi, starts, "cmaes", seed=4, max_evals=900, pop_size=10, params={"sigma0": 0.05})
-        for _ in range(2)
-    ]
+    opts = hybrid.RefineOptions(seed=4, max_evals=900, pop_size=10, params={"sigma0": 0.05})
+    runs = [hybrid.race(f, lo, hi, starts, "cmaes", opts) for _ in range(2)]
     r = runs[0]
     assert r.winner == 1 and r.nfev == 900 and r.fun <= min(f(starts))
     assert r.race[0]["evaluations"] <= 300 and r.race[0]["start_cost"] == pytest.approx(f(starts)[0])
     assert r.race[0]["probe_best"] > r.race[1]["probe_best"]
     np.testing.assert_array_equal(r.x, runs[1].x)
-    one = hybrid.race(f, lo, hi, starts[:1], "cmaes", seed=4, max_evals=900, pop_size=10, params={"sigma0": 0.05})
+    one = hybrid.race(f, lo, hi, starts[:1], "cmaes", opts)
     assert one.nfev == 900 and one.winner == 0 and one.race[0]["probe_best"] is None
+    assert [run["probe"] for run in r.race] == [135, 225]  # PROBE_SHARES of 900
     with pytest.raises(ValueError, match="probe_share"):
-        hybrid.race(f, lo, hi, starts, "cmaes", max_evals=900, probe_share=0.5)
+        hybrid.race(f, lo, hi, starts, "cmaes", hybrid.RefineOptions(max_evals=900), probe_share=0.5)
+    with pytest.raises(ValueError, match="probe_share: 3 shares for 2 starts; allowed: one per start"):
+        hybrid.race(f, lo, hi, starts, "cmaes", opts, probe_share=(0.1, 0.1, 0.1))
+
+
+@pytest.mark.parametrize("optimizer", ["cmaes", "pso"])
+def test_refine_starts_spends_the_budget_from_its_starts_and_repeats_by_seed(optimizer):
+    """One options object for every refinement: CMA-ES with a budget races the starts (its record says
+    who won), PSO takes them as its first rows; both spend the budget exactly, are no worse than any
+    start, and the same options give the same run; ``max_iter`` makes CMA-ES a plain run."""
+    lo, hi = np.zeros(5), np.ones(5)
+    opt = np.full(5, 0.7)
+
+    def f(X):
+        return np.sum((np.atleast_2d(X) - opt) ** 2, axis=1)
+
+    starts = np.stack([np.full(5, 0.1), opt + 0.02])
+    o = hybrid.RefineOptions(seed=7, max_evals=400, pop_size=8)
+    a, b = (hybrid.refine_starts(f, lo, hi, starts, optimizer, o) for _ in range(2))
+    assert a.nfev == 400 and a.fun <= f(starts).min()
+    np.testing.assert_array_equal(a.x, b.x)
+    if optimizer == "cmaes":
+        # the first start's probe is int(0.15 * 400) = 60 (PROBE_SHARES): its start and 7 whole generations of
+        # 8 (57); the second's is 100, and as the winner it spends the rest
+        assert hybrid.PROBE_SHARES == (0.15, 0.25) and a.winner == 1
+        assert [r["evaluations"] for r in a.race] == [1 + 7 * 8, 400 - 57]
+        equal = hybrid.refine_starts(f, lo, hi, starts, optimizer, replace(o, probe_shares=None))  # 1/3 each: 133
+        assert [r["evaluations"] for r in equal.race] == [1 + 16 * 8, 400 - 129]
+        plain = hybrid.refine_starts(f, lo, hi, starts, optimizer, hybrid.RefineOptions(seed=7, max_iter=5, pop_size=8))
+        assert "race" not in plain and plain.nit == 5
+    else:
+        assert "race" not in a
+    with pytest.raises(ValueError, match="max_evals: a race needs an evaluation budget"):
+        hybrid.race(f, lo, hi, starts, "cmaes", hybrid.RefineOptions())
+
+
+def test_planner_agents_check_their_settings_once():
+    pytest.importorskip("skimage")
+    from baselines.rl.agents import HybridAgent, PlannerAgent
+
+    a = HybridAgent("astar+cmaes", 50, resolution=4.0)
+    assert a.settings == {"time_limit": 1.0, "resolution": 4.0, "objective": "length", "margin": None}
+    assert PlannerAgent("astar", 1, resolution=4.0).settings == a.settings
+    with pytest.raises(ValueError, match="planner settings: got time; allowed: time_limit, resolution"):
+        PlannerAgent("astar", 1, time=2.0)
+    with pytest.raises(ValueError, match="objective: got 'fast'; allowed: length"):
+        HybridAgent("astar+cmaes", 50, objective="fast")
+    with pytest.raises(ValueError, match="budget must be an integer >= 1"):
+        HybridAgent("astar+cmaes", 0)
 
 
 def test_plan_cli_hybrid_and_init_from_mistakes_are_one_line(tmp_path):

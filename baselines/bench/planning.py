@@ -308,16 +308,14 @@ def execute_hybrid(spec: RunSpec, problem: Any) -> Any:
     planner's fit. ``evaluations`` are the optimizer's, ``planner_seconds`` the planner's wall time,
     ``seconds`` both; ``fit_total`` / ``fit_feasible`` are the start's."""
     from baselines.bench.spec import RunOutcome
-    from baselines.planners.hybrid import plan_hybrid
+    from baselines.planners.hybrid import RefineOptions, plan_hybrid
 
     o = spec.options
     budget = int(o["pop_size"]) * int(o["iterations"])
     r = plan_hybrid(
         spec.algorithm,
         problem,
-        seed=int(spec.seed % (2**31 - 1)),
-        max_evals=budget,
-        pop_size=int(o["pop_size"]),
+        options=RefineOptions(seed=int(spec.seed % (2**31 - 1)), max_evals=budget, pop_size=int(o["pop_size"])),
         **o["planner"],
     )
     extra = outcome_extras(problem, r.x)

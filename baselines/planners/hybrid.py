@@ -22,7 +22,8 @@ starts are the runs' first rows).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -31,6 +32,7 @@ __all__ = [
     "CMA_FAMILY",
     "DEFAULT_SIGMA0",
     "HybridResult",
+    "RefineOptions",
     "check_hybrid",
     "hybrid_starts",
     "is_hybrid",
@@ -38,6 +40,7 @@ __all__ = [
     "plan_start",
     "race",
     "refine",
+    "refine_starts",
     "split_hybrid",
     "straight_start",
 ]
@@ -46,6 +49,29 @@ __all__ = [
 DEFAULT_SIGMA0 = 0.05
 #: the optimizers whose search has a mean and a step size (refinement defaults apply)
 CMA_FAMILY = ("cmaes", "pycma")
+#: the probes of a hybrid's two starts, shares of the budget: the planner's path (a feasible path, whose
+#: run tells its basin early) and the straight segment (infeasible at first: its run needs longer)
+PROBE_SHARES = (0.15, 0.25)
+
+
+@dataclass(frozen=True)
+class RefineOptions:
+    """How a refinement runs (written once for :func:`race`, :func:`refine_starts`, :func:`refine` and
+    :func:`plan_hybrid`): ``seed`` of the optimizer (and of the planner in :func:`plan_hybrid`),
+    ``max_evals`` its evaluation budget, ``pop_size``, ``max_iter`` (generations; with it CMA-ES does
+    not race), ``callback`` (called after every generation with the run, or the race's view of its
+    runs; True stops), ``params`` (the optimizer's own; :func:`refine_params` adds the
+    refinement defaults) and ``probe_shares`` (a race's probe per start, shares of ``max_evals``:
+    :data:`PROBE_SHARES` for a hybrid's two starts, the planner's path then the straight segment;
+    None: equal shares ``1 / (k + 1)``)."""
+
+    seed: int = 0
+    max_evals: int | None = None
+    pop_size: int | None = None
+    max_iter: int | None = None
+    callback: Any = None
+    params: dict[str, Any] | None = None
+    probe_shares: tuple[float, ...] | None = PROBE_SHARES
 
 
 def split_hybrid(name: str) -> tuple[str, str] | None:
@@ -155,49 +181,58 @@ def race(
     upper: np.ndarray,
     starts: np.ndarray,
     optimizer: str,
+    options: RefineOptions,
     *,
-    seed: int = 0,
-    max_evals: int,
-    pop_size: int | None = None,
-    callback: Any = None,
-    params: dict[str, Any] | None = None,
-    probe_share: float | None = None,
+    probe_share: float | Sequence[float] | None = None,
 ) -> Any:
-    """Refine each row of ``starts`` (k, dim) with its own ``optimizer`` run for ``probe_share *
-    max_evals`` evaluations (default ``1 / (k + 1)``: equal shares, and the winner one more; a run
-    stops at its last whole generation within its share), then continue only the run with the lowest
-    value (its state kept: mean, step size, covariance) for the rest of the budget. Exactly ``max_evals`` evaluations in all (unless the
-    winner ends on its own criteria); one start is a plain run. -> an ``optimizers.minimize``-style
+    """Refine each row of ``starts`` (k, dim) with its own ``optimizer`` run for its probe, a share of
+    ``max_evals`` (``probe_share``: one share per start, one for all, or None: ``options.probe_shares``,
+    and when that is None too equal shares ``1 / (k + 1)``; a run stops at its last whole generation
+    within its probe), then continue only the run with the lowest value (its state kept: mean, step
+    size, covariance) for the rest of the budget. Exactly ``max_evals`` evaluations in all (unless the
+    winner ends on its own criteria); one start is a plain run, and so is a budget too small to give
+    every start's probe one evaluation (the first start alone). -> an ``optimizers.minimize``-style
     result (``x``, ``fun`` the best of every run, ``nfev``, ``nit``, ``history``, ``history_nfev``,
-    ``seconds``, ``stop``, ``message``) with ``race``: per start its ``start_cost``, ``probe_best``
-    and ``evaluations``, and ``winner`` (the row index)."""
+    ``seconds``, ``stop``, ``message``) with ``race``: per start its ``start_cost``, ``probe`` (its
+    evaluation limit), ``probe_best`` and ``evaluations``, and ``winner`` (the row index). ``options``: seed, max_evals (required),
+    pop_size, callback, params and probe_shares (``max_iter`` is not used: the budget ends the race)."""
     import time
 
     from scipy.optimize import OptimizeResult
 
     import optimizers
 
+    if options.max_evals is None:
+        raise ValueError("max_evals: a race needs an evaluation budget, got None")
+    max_evals, callback = int(options.max_evals), options.callback
     starts = np.clip(np.atleast_2d(np.asarray(starts, dtype=float)), lower, upper)
-    if probe_share is None and max_evals < 2 * (len(starts) + 1):
-        starts = starts[:1]  # too small a budget to share: the first start alone
     k = len(starts)
-    share = 1.0 / (k + 1) if probe_share is None else float(probe_share)
-    probe = int(share * max_evals) if k > 1 else 0
-    if k > 1 and (probe < 1 or k * probe >= max_evals):
-        raise ValueError(f"probe_share: {share!r} leaves no budget to race {k} starts in {max_evals} evaluations")
+    shares = options.probe_shares if probe_share is None else probe_share
+    if shares is None:
+        shares = [1.0 / (k + 1)] * k
+    elif np.ndim(shares) == 0:
+        shares = [float(shares)] * k  # type: ignore[arg-type]
+    shares = [float(v) for v in shares]  # type: ignore[union-attr]
+    if k > 1 and len(shares) != k:
+        raise ValueError(f"probe_share: {len(shares)} shares for {k} starts; allowed: one per start, or one for all")
+    probes = [int(v * max_evals) for v in shares[:k]]
+    if k > 1 and min(probes) < 1:
+        starts, k, probes = starts[:1], 1, [0]  # too small a budget to share: the first start alone
+    if k > 1 and sum(probes) >= max_evals:
+        raise ValueError(f"probe_share: {shares!r} leaves no budget to race {k} starts in {max_evals} evaluations")
     t0 = time.perf_counter()
     runs = [
         optimizers.create(
             optimizer,
             lower,
             upper,
-            pop_size=pop_size,
-            seed=seed,
-            max_evals=max_evals - (k - 1) * probe,
+            pop_size=options.pop_size,
+            seed=options.seed,
+            max_evals=max_evals - sum(probes) + probes[i] if k > 1 else max_evals,
             init=x,
-            **dict(params or {}),
+            **dict(options.params or {}),
         )
-        for x in starts
+        for i, x in enumerate(starts)
     ]
     view = _RaceView(runs)
     start_cost = [np.inf] * k
@@ -226,7 +261,7 @@ def race(
         return True
 
     for i in range(k if k > 1 else 0):
-        while not stopped and not runs[i].done and step(i, probe):
+        while not stopped and not runs[i].done and step(i, probes[i]):
             pass
         probe_best[i] = runs[i].best_f
     winner = int(np.argmin(probe_best)) if k > 1 else 0
@@ -253,60 +288,50 @@ def race(
         stop=stop,
         message=message,
         race=[
-            {"start_cost": start_cost[i], "probe_best": probe_best[i] if k > 1 else None, "evaluations": int(o.nfev)}
+            {
+                "start_cost": start_cost[i],
+                "probe": probes[i] if k > 1 else None,
+                "probe_best": probe_best[i] if k > 1 else None,
+                "evaluations": int(o.nfev),
+            }
             for i, o in enumerate(runs)
         ],
         winner=winner,
     )
 
 
-def refine(
-    problem: Any,
-    x0: np.ndarray,
-    optimizer: str,
-    *,
-    seed: int = 0,
-    max_evals: int | None = None,
-    pop_size: int | None = None,
-    max_iter: int | None = None,
-    callback: Any = None,
-    params: dict[str, Any] | None = None,
+def refine_starts(
+    objective: Any, lower: np.ndarray, upper: np.ndarray, starts: np.ndarray, optimizer: str, options: RefineOptions
 ) -> Any:
-    """Refine the start ``x0`` (dim,), or the starts (k, dim), with ``optimizer`` on
-    ``problem.objective``; returns ``optimizers.minimize``'s result (``fun <= objective`` of every
-    start). Several starts: CMA-ES/pycma with a budget :func:`race` them; any other optimizer takes
-    them as the first rows of its first population."""
+    """Refine the starts (k, dim) with ``optimizer`` on ``objective``, with the refinement defaults
+    (:func:`refine_params`): CMA-ES/pycma with a budget and no ``max_iter`` :func:`race` them; any other
+    optimizer (or a ``max_iter``) takes them as the first rows of its first population. Returns
+    ``optimizers.minimize``'s result (``fun <= objective`` of every start)."""
     import optimizers
 
-    starts = np.clip(np.atleast_2d(np.asarray(x0, dtype=float)), problem.lower, problem.upper)
-    p = refine_params(optimizer, params)
-    if optimizer in CMA_FAMILY and max_evals is not None and max_iter is None:
-        return race(
-            problem.objective,
-            problem.lower,
-            problem.upper,
-            starts,
-            optimizer,
-            seed=seed,
-            max_evals=max_evals,
-            pop_size=pop_size,
-            callback=callback,
-            params=p,
-        )
+    starts = np.clip(np.atleast_2d(np.asarray(starts, dtype=float)), lower, upper)
+    o = replace(options, params=refine_params(optimizer, options.params))
+    if optimizer in CMA_FAMILY and o.max_evals is not None and o.max_iter is None:
+        return race(objective, lower, upper, starts, optimizer, o)
     return optimizers.minimize(
-        problem.objective,
-        problem.lower,
-        problem.upper,
+        objective,
+        lower,
+        upper,
         algorithm=optimizer,
-        pop_size=pop_size,
-        max_iter=max_iter,
-        seed=seed,
-        max_evals=max_evals,
-        callback=callback,
-        x0=starts[0],
-        init=starts[1:] if len(starts) > 1 else None,
-        **p,
+        pop_size=o.pop_size,
+        max_iter=o.max_iter,
+        seed=o.seed,
+        max_evals=o.max_evals,
+        callback=o.callback,
+        init=starts,
+        **(o.params or {}),
     )
+
+
+def refine(problem: Any, x0: np.ndarray, optimizer: str, options: RefineOptions | None = None) -> Any:
+    """Refine the start ``x0`` (dim,), or the starts (k, dim), with ``optimizer`` on
+    ``problem.objective`` (:func:`refine_starts`)."""
+    return refine_starts(problem.objective, problem.lower, problem.upper, x0, optimizer, options or RefineOptions())
 
 
 @dataclass
@@ -341,18 +366,15 @@ def plan_hybrid(
     objective: str = "length",
     resolution: float | None = None,
     margin: float | None = None,
-    seed: int = 0,
-    max_evals: int | None = None,
-    pop_size: int | None = None,
-    max_iter: int | None = None,
-    callback: Any = None,
-    params: dict[str, Any] | None = None,
+    options: RefineOptions | None = None,
 ) -> HybridResult:
     """Run hybrid ``name`` (``PLANNER+OPTIMIZER``) on ``problem`` (a :class:`uavplan_env.PlanningProblem`):
-    plan for ``time_limit`` s per UAV, fit, encode, refine for ``max_evals`` evaluations (module docstring)."""
+    plan for ``time_limit`` s per UAV (seeded by ``options.seed``), fit, encode, refine with ``options``
+    (:class:`RefineOptions`, e.g. ``max_evals`` evaluations; module docstring)."""
     from baselines import planners
 
     planner, optimizer = check_hybrid(name)
+    options = options or RefineOptions()
     planned = planners.plan(
         planner,
         problem.scenario,
@@ -360,21 +382,11 @@ def plan_hybrid(
         objective=objective,
         resolution=resolution,
         margin=margin,
-        seed=seed,
+        seed=options.seed,
     )
     starts = hybrid_starts(problem, planned)
     x0 = starts[0]
-    res = refine(
-        problem,
-        starts,
-        optimizer,
-        seed=seed,
-        max_evals=max_evals,
-        pop_size=pop_size,
-        max_iter=max_iter,
-        callback=callback,
-        params=params,
-    )
+    res = refine(problem, starts, optimizer, options)
     W = problem.decode(res.x)[0]
     return HybridResult(
         name=name,

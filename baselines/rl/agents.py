@@ -66,6 +66,13 @@ __all__ = [
 RL_AGENTS = ("ppo", "sac", "td3", "ppo-seq", "sac-seq", "td3-seq")
 
 
+def _check_budget(budget: Any) -> int:
+    """``budget`` as an int; ValueError unless it is an integer >= 1."""
+    if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
+        raise ValueError(f"budget must be an integer >= 1, got {budget!r}")
+    return int(budget)
+
+
 @runtime_checkable
 class Agent(Protocol):
     """What ``versus`` runs: a named planner with a budget (see the module docstring)."""
@@ -184,8 +191,7 @@ class MetaheuristicAgent:
 
         self.algorithm = str(algorithm).lower()
         optimizers.get(self.algorithm)  # fail fast on an unknown name (ValueError listing the valid ones)
-        if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
-            raise ValueError(f"budget must be an integer >= 1, got {budget!r}")
+        _check_budget(budget)
         if space not in ("world", "normalized"):
             raise ValueError(f"space must be 'world' or 'normalized', got {space!r}")
         self.name = self.algorithm
@@ -261,8 +267,7 @@ class SB3Agent:
             raise ValueError(f"unknown RL algorithm {algo!r}; allowed: {', '.join(ALGOS)}")
         if interface not in ("oneshot", "sequential"):
             raise ValueError(f"interface must be 'oneshot' or 'sequential', got {interface!r}")
-        if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
-            raise ValueError(f"budget must be an integer >= 1, got {budget!r}")
+        _check_budget(budget)
         self.algo = algo.lower()
         self.budget = int(budget)
         self.interface = interface
@@ -400,36 +405,47 @@ def import_attr(spec: str) -> Any:
         raise AttributeError(f"module {module!r} has no attribute {attr!r}") from None
 
 
+def _planner_settings(settings: dict[str, Any]) -> dict[str, Any]:
+    """A planner agent's settings (``time_limit``, ``objective``, ``resolution``, ``margin``: as
+    :func:`baselines.planners.plan`; the seed is the run's), checked and completed by
+    :class:`baselines.planners.PlannerSettings`, where their defaults are written once."""
+    import dataclasses
+
+    from baselines import planners
+
+    allowed = [f.name for f in dataclasses.fields(planners.PlannerSettings) if f.name != "seed"]
+    unknown = sorted(set(settings) - set(allowed))
+    if unknown:
+        raise ValueError(f"planner settings: got {', '.join(unknown)}; allowed: {', '.join(allowed)}")
+    checked = planners.PlannerSettings(**settings)  # fail fast on a bad setting
+    return {name: getattr(checked, name) for name in allowed}
+
+
+def _planner_extras(res: Any) -> dict[str, Any]:
+    """What a planner agent's flight records of its :class:`baselines.planners.PlanResult`: the polyline's
+    cost and verdict, the fit's verdict and the planning wall time."""
+    return {
+        "polyline_cost": float(res.cost.total[0]),
+        "polyline_feasible": bool(res.feasible),
+        "fit_feasible": bool(res.fit_cost.feasible[0]),
+        "planning_seconds": res.seconds,
+    }
+
+
 class PlannerAgent:
     """A classical planner as an agent (module docstring). ``planner``: a name of
     ``baselines.planners.PLANNERS``; ``budget``: evaluations it may spend (it spends 1);
-    ``time_limit``: wall seconds per UAV; ``objective``, ``resolution``, ``margin``: as
-    :func:`baselines.planners.plan`."""
+    ``settings``: ``time_limit`` (wall seconds per UAV), ``objective``, ``resolution``, ``margin``
+    (:func:`_planner_settings`)."""
 
-    def __init__(
-        self,
-        planner: str,
-        budget: int,
-        time_limit: float = 1.0,
-        objective: str = "length",
-        resolution: float | None = None,
-        margin: float | None = None,
-    ) -> None:
+    def __init__(self, planner: str, budget: int, **settings: Any) -> None:
         from baselines import planners
 
         if not planners.is_planner(planner):
             raise ValueError(f"planner: got {planner!r}; allowed: {' | '.join(planners.PLANNERS)}")
-        if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
-            raise ValueError(f"budget must be an integer >= 1, got {budget!r}")
         self.name = planner
-        self.budget = int(budget)
-        self.settings: dict[str, Any] = {
-            "time_limit": float(time_limit),
-            "objective": objective,
-            "resolution": None if resolution is None else float(resolution),
-            "margin": None if margin is None else float(margin),
-        }
-        planners.PlannerSettings(**self.settings)  # fail fast on a bad setting
+        self.budget = _check_budget(budget)
+        self.settings = _planner_settings(settings)
         self.interface = "oneshot"
 
     def solve(self, arena: Arena, seed: int) -> Flight:
@@ -439,52 +455,27 @@ class PlannerAgent:
         x = np.asarray(res.waypoints, dtype=np.float64).reshape(1, -1)  # the free layout of the one-shot env
         arena.evaluate(arena.to_action(np.clip(x, arena.lower, arena.upper)))
         flight = arena.fly()
-        flight.extra.update(
-            {
-                "polyline_cost": float(res.cost.total[0]),
-                "polyline_feasible": bool(res.feasible),
-                "fit_feasible": bool(res.fit_cost.feasible[0]),
-                "planning_seconds": res.seconds,
-            }
-        )
+        flight.extra.update(_planner_extras(res))
         return flight
 
 
 class HybridAgent:
     """A planner's path refined by an optimizer (module docstring). ``name``: ``PLANNER+OPTIMIZER``;
-    ``budget``: evaluations of the refinement; ``pop_size``: the optimizer's; the planner settings
-    as :class:`PlannerAgent`. CMA-ES/pycma refine locally (:func:`baselines.planners.hybrid.refine_params`)."""
+    ``budget``: evaluations of the refinement; ``pop_size``: the optimizer's; ``settings``: the
+    planner's, as :class:`PlannerAgent`. The refinement is :func:`baselines.planners.hybrid.refine_starts`
+    (CMA-ES/pycma race the starts as in ``uavplan plan``, the others take them as their first rows)."""
 
-    def __init__(
-        self,
-        name: str,
-        budget: int,
-        pop_size: int = 30,
-        time_limit: float = 1.0,
-        objective: str = "length",
-        resolution: float | None = None,
-        margin: float | None = None,
-    ) -> None:
-        from baselines import planners
+    def __init__(self, name: str, budget: int, pop_size: int = 30, **settings: Any) -> None:
         from baselines.planners import hybrid
 
         self.planner, self.optimizer = hybrid.check_hybrid(name)
-        if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
-            raise ValueError(f"budget must be an integer >= 1, got {budget!r}")
         self.name = name.lower()
-        self.budget = int(budget)
+        self.budget = _check_budget(budget)
         self.pop_size = int(pop_size)
-        self.settings: dict[str, Any] = {
-            "time_limit": float(time_limit),
-            "objective": objective,
-            "resolution": None if resolution is None else float(resolution),
-            "margin": None if margin is None else float(margin),
-        }
-        planners.PlannerSettings(**self.settings)  # fail fast on a bad setting
+        self.settings = _planner_settings(settings)
         self.interface = "oneshot"
 
     def solve(self, arena: Arena, seed: int) -> Flight:
-        import optimizers
         import uavplan_env as ue
         from baselines import planners
         from baselines.planners import hybrid
@@ -492,49 +483,14 @@ class HybridAgent:
         res = planners.plan(self.planner, arena.scenario, seed=int(seed), **self.settings)
         prob = ue.PlanningProblem(arena.scenario, encoding="free")  # the arena's space: the waypoints, flat
         starts = hybrid.hybrid_starts(prob, res)  # the planner's fit, then the straight segment
-        budget = min(self.budget, arena.remaining)
 
         def evaluate(X: np.ndarray) -> np.ndarray:
             return arena.evaluate(arena.to_action(X))
 
-        params = hybrid.refine_params(self.optimizer)
-        if self.optimizer in hybrid.CMA_FAMILY:  # the starts raced as in uavplan plan
-            out = hybrid.race(
-                evaluate,
-                arena.lower,
-                arena.upper,
-                starts,
-                self.optimizer,
-                seed=seed,
-                max_evals=budget,
-                pop_size=self.pop_size,
-                params=params,
-            )
-            nit = int(out.nit)
-        else:  # the starts as the first rows of the first population
-            opt = optimizers.create(
-                self.optimizer,
-                arena.lower,
-                arena.upper,
-                pop_size=self.pop_size,
-                seed=seed,
-                max_evals=budget,
-                init=starts,
-                **params,
-            )
-            while not opt.done:
-                opt.tell(evaluate(opt.ask()))
-            nit = int(opt.nit)
+        options = hybrid.RefineOptions(seed=seed, max_evals=min(self.budget, arena.remaining), pop_size=self.pop_size)
+        out = hybrid.refine_starts(evaluate, arena.lower, arena.upper, starts, self.optimizer, options)
         flight = arena.fly()
-        flight.extra.update(
-            {
-                "iterations": nit,
-                "polyline_cost": float(res.cost.total[0]),
-                "polyline_feasible": bool(res.feasible),
-                "fit_feasible": bool(res.fit_cost.feasible[0]),
-                "planning_seconds": res.seconds,
-            }
-        )
+        flight.extra.update({"iterations": int(out.nit), **_planner_extras(res)})
         return flight
 
 
