@@ -60,6 +60,10 @@ def run_one(scenario: str, algorithm: str, seed: int, extra: list[str]) -> dict:
     )
     if "hybrid" in result:
         line["start"] = result["hybrid"].get("start")
+        line["race"] = result["hybrid"].get("race")
+    if "planner" in result:  # whether it found a path, and the corner repair's report per UAV
+        line["found"] = result["planner"]["found"]
+        line["planner_info"] = result["planner"]["info"]
     if "per_uav" in result:
         line["max_turn_deg"] = [u["max_turn_deg"] for u in result["per_uav"]]
         line["max_climb_deg"] = [u["max_climb_deg"] for u in result["per_uav"]]
