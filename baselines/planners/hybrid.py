@@ -6,18 +6,18 @@ fit, encode, refine.
 2. Its polylines are fitted in the problem's own encoding (:func:`plan_start`,
    :func:`baselines.planners.fit.fit_encoded`): the planner's start.
 3. CMA-ES and pycma race that start against the straight segment (:func:`race`, :func:`hybrid_starts`):
-   each is refined for an equal share of ``max_evals`` (a third), then the better run continues for the
-   rest, its state kept. They default to a local search around each start: ``sigma0 = 0.05`` of the
-   box and ``restarts = 0`` (a restart would draw a uniform mean and forget the start,
-   :mod:`optimizers.cmaes`); the population algorithms take both starts as the first rows of their
-   first population.
+   each is refined for its probe (:data:`PROBE_SHARES` of ``max_evals``: 0.15 for the planner's path,
+   0.25 for the straight segment), then the better run continues for the rest, its state kept. They
+   default to a local search around each start: ``sigma0 = 0.05`` of the box and ``restarts = 0`` (a
+   restart would draw a uniform mean and forget the start, :mod:`optimizers.cmaes`); the population
+   algorithms take both starts as the first rows of their first population.
 
 The result is the best decision vector (never worse than a start: every start is evaluated), scored
 as the waypoint spline it decodes to. The charge is honest and kept apart: ``planner_seconds`` of
 wall time for step 1, ``evaluations`` of the cost for step 3 (every run of the race counted; the
 starts are the runs' first rows).
 
-``sigma0 = 0.05`` and the race are measured (docs/planners.md, "Hybrids"; ``scripts/hybrid_starts.py``).
+``sigma0 = 0.05`` and the probes are measured (docs/planners.md, "Hybrids"; ``scripts/hybrid_starts.py``).
 """
 
 from __future__ import annotations
