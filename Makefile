@@ -23,9 +23,13 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/uavplan plan --scenario paper-single --algorithm sdscho --seed 0 --pop-size 30 --iterations 300 --out out/demo --animate
 
-## The default test suite (slow tests excluded; ~10 minutes on 2 cores at most)
+## The default test suite (slow tests excluded; ~10 minutes on 2 cores at most), on both cores with
+## pytest-xdist (tests/conftest.py: numba's cache filled once before the workers start; the tests that
+## share a resource in one worker). `make test TEST_WORKERS=0` runs it in one process.
+TEST_WORKERS ?= 2
+PYTEST_XDIST  = -n $(TEST_WORKERS) --dist loadgroup
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q $(PYTEST_XDIST)
 
 ## Lint, format and types (run by .ci/run before the tests): ruff check, ruff format --check, mypy
 lint: $(STAMP)
@@ -34,7 +38,7 @@ lint: $(STAMP)
 	$(BIN)/mypy
 
 test-slow: $(STAMP)
-	$(BIN)/python -m pytest -q -m slow
+	$(BIN)/python -m pytest -q -m slow $(PYTEST_XDIST)
 
 ## The README's pictures in docs/figures: make demo's plan, the three-UAV fleet (and its GIF), a
 ## convergence and a box plot of the sweep in docs/data/single

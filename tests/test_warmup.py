@@ -107,3 +107,47 @@ def test_first_plan_from_an_empty_numba_cache_finds_a_path_like_a_warm_one(tmp_p
         assert ("compiling numba kernels" in proc.stderr) == fresh, proc.stderr
         r = json.loads((out / "result.json").read_text())
         assert r["found"] and r["feasible"], (run, r["reason"])
+
+
+def test_fill_cache_loads_what_this_session_compiled_and_checks_its_argument():
+    """fill_cache's subprocesses compile the kernels warm_up does, with the same signatures: after
+    this process's warm_up (the session's cache warm) they only load, so they report no kernel."""
+    from uavplan_env.errors import ArgumentError
+    from uavplan_env.warmup import fill_cache
+
+    warm_up()
+    out = io.StringIO()
+    log = fill_cache(processes=2, file=out)
+    assert log.kernels == [] and out.getvalue() == ""  # nothing compiled: no line
+    with pytest.raises(ArgumentError, match="processes must be 1 or 2, got 3"):
+        fill_cache(processes=3)
+
+
+@pytest.mark.slow
+def test_fill_cache_from_an_empty_cache_leaves_warm_up_nothing_to_compile(tmp_path):
+    """From an empty NUMBA_CACHE_DIR, fill_cache's two processes compile every kernel warm_up needs
+    (one line says so): a fresh process's warm_up then loads them all and compiles none."""
+    from uavplan_env.warmup import fill_cache
+
+    cache = tmp_path / "numba-cache"
+    before = os.environ.get("NUMBA_CACHE_DIR")
+    os.environ["NUMBA_CACHE_DIR"] = str(cache)  # inherited by fill_cache's subprocesses
+    try:
+        out = io.StringIO()
+        log = fill_cache(processes=2, file=out)
+    finally:
+        if before is None:
+            os.environ.pop("NUMBA_CACHE_DIR")
+        else:
+            os.environ["NUMBA_CACHE_DIR"] = before
+    threaded = {"fleet_parallel"} if numba.get_num_threads() > 1 else set()  # compiled when numba has 2+ threads
+    assert {"fleet_serial", "world_segments", *threaded} <= set(log.kernels)
+    assert out.getvalue().startswith("compiling numba kernels") and "(2 processes)" in out.getvalue()
+    code = (
+        "from uavplan_env.warmup import compile_notice, warm_up\n"
+        "with compile_notice(None) as log:\n    warm_up()\nprint(log.kernels)"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), "PYTHONPATH": str(ROOT)}
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().splitlines()[-1] == "[]"

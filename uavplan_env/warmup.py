@@ -15,12 +15,19 @@ loaded 2-core machine). Two things follow:
   and prints one line, ``compiling numba kernels (once per machine; numba caches them) ...``,
   completed with ``done, N kernels in S s`` when the block ends.
 
+Several processes starting on a cold cache at once (pytest-xdist's workers) would each compile every
+kernel at the same time: :func:`fill_cache` compiles them once, split over a few subprocesses run
+side by side, before those processes start (``tests/conftest.py``).
+
 The kernels' signatures do not depend on the scenario (every :class:`CompiledScenario` holds
 read-only arrays of the same types), so one warm-up serves every scenario of the process.
 """
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
 import sys
 import time
 from collections.abc import Iterator
@@ -32,7 +39,7 @@ import numpy as np
 
 from uavplan_env._backend import numba_available
 
-__all__ = ["CompileLog", "compile_notice", "warm_up"]
+__all__ = ["CompileLog", "compile_notice", "fill_cache", "warm_up"]
 
 _WARM: set[str] = set()
 
@@ -128,7 +135,7 @@ def warm_up(
     ``points_free``: one kernel), on tiny inputs of ``scenario`` (a Scenario or built-in name).
     Once per process; a no-op without numba (``UAVPLAN_NO_NUMBA``). A compile is announced on
     ``file`` (None: nothing printed) by :func:`compile_notice`, whose log is returned."""
-    todo = {"cost"} | ({"world"} if world else set())
+    todo = {"serial", "parallel"} | ({"world"} if world else set())
     todo -= _WARM
     with compile_notice(file, enabled) as log:
         if numba_available() and todo:
@@ -143,14 +150,15 @@ def _compile(scenario: Any, todo: set[str]) -> None:
 
     sc = load_scenario(scenario)
     cs = compile_scenario(sc)
-    if "cost" in todo:
-        one = _straight_control_points(cs, sc.n_waypoints, 1)
-        _kernels.raw_numba(cs, one)  # fleet_serial, terrain_tables
-        many = _straight_control_points(cs, sc.n_waypoints, -(-_kernels.PARALLEL_MIN_PATHS // sc.n_uav))
-        _kernels.raw_numba(cs, many)  # fleet_parallel (when numba runs more than one thread)
+    if "serial" in todo:
+        _kernels.raw_numba(cs, _straight_control_points(cs, sc.n_waypoints, 1))  # fleet_serial, terrain_tables
         consts, pinv = _kernels.terrain_tables(cs)
         _kernels.terrain_bounds(cs, consts, pinv, 2)  # built mid-run otherwise (kernel_tables)
-        _WARM.add("cost")
+        _WARM.add("serial")
+    if "parallel" in todo:
+        many = _straight_control_points(cs, sc.n_waypoints, -(-_kernels.PARALLEL_MIN_PATHS // sc.n_uav))
+        _kernels.raw_numba(cs, many)  # fleet_parallel (when numba runs more than one thread)
+        _WARM.add("parallel")
     if "world" in todo:
         from uavplan_env.world import World
 
@@ -159,3 +167,79 @@ def _compile(scenario: Any, todo: set[str]) -> None:
         w.segment_ok(a, np.array(sc.goals[0], dtype=np.float64), 1.0)
         w.segment_ok(a, a, None)
         _WARM.add("world")
+
+
+#: The parts of :func:`fill_cache`, one subprocess each, balanced by their compile times from an empty
+#: cache (2026-12-21 00:00 UTC, load 1-2 on the 2-core machine, one process at a time): the serial cost
+#: kernel with the terrain tables 62 s and the World's kernel 23 s; the threaded cost kernel 73 s.
+FILL_PARTS: tuple[tuple[str, ...], ...] = (("serial", "world"), ("parallel",))
+
+
+def fill_cache(processes: int = 2, file: IO[str] | None = None, timeout: float = 1800.0) -> CompileLog:
+    """Fill numba's disk cache with every kernel :func:`warm_up` compiles, in ``processes`` (1 or 2)
+    subprocesses run at once, each compiling a part of :data:`FILL_PARTS`: from an empty cache two
+    processes take the time of the longest part (about 85 s on the 2-core machine) where one takes
+    the sum (about 160 s). For a machine about to start several processes on a cold cache, which would
+    otherwise each compile every kernel at the same time. With a warm cache each part only loads (a
+    second or two, mostly imports). A no-op without numba.
+
+    The subprocesses import the ``uavplan_env`` of this process (its folder first on ``PYTHONPATH``),
+    so they fill the cache this process and its children read. A compile is announced on ``file``
+    (None: nothing printed) in one line, as :func:`compile_notice` does. Returns the kernels compiled
+    (in part order) and the wall seconds of the whole fill. Raises ``RuntimeError`` naming the part
+    when a subprocess fails or outlives ``timeout`` seconds."""
+    log = CompileLog()
+    if not numba_available():
+        return log
+    if processes not in (1, 2):
+        from uavplan_env.errors import ArgumentError
+
+        raise ArgumentError(f"processes must be 1 or 2, got {processes!r}")
+    parts = FILL_PARTS if processes == 2 else (tuple(p for part in FILL_PARTS for p in part),)
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])])}
+    code = "import sys; from uavplan_env.warmup import _fill_part; _fill_part(sys.argv[1:])"
+    t0 = time.perf_counter()
+    procs = [
+        (
+            part,
+            subprocess.Popen(
+                [sys.executable, "-c", code, *part], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+            ),
+        )
+        for part in parts
+    ]
+    failed = ""
+    for part, proc in procs:
+        try:
+            out, err = proc.communicate(timeout=max(1.0, timeout - (time.perf_counter() - t0)))
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.communicate()
+            failed = failed or f"fill_cache: part {'+'.join(part)} still compiling after {timeout:.0f} s"
+            continue
+        if proc.returncode != 0:
+            last = (err.strip().splitlines() or ["no output"])[-1]
+            failed = failed or f"fill_cache: part {'+'.join(part)} exited with status {proc.returncode}: {last}"
+            continue
+        log.kernels += json.loads(out.strip().splitlines()[-1])["kernels"]
+    log.seconds = time.perf_counter() - t0
+    if failed:
+        raise RuntimeError(failed)
+    if log.kernels and file is not None:
+        n = len(log.kernels)
+        print(
+            f"compiling numba kernels (once per machine; numba caches them on disk) ... done, {n} kernel"
+            f"{'s' * (n != 1)} in {log.seconds:.1f} s ({len(parts)} process{'es' * (len(parts) != 1)})",
+            file=file,
+            flush=True,
+        )
+    return log
+
+
+def _fill_part(part: list[str]) -> None:
+    """One subprocess of :func:`fill_cache`: compile ``part`` (names of :data:`FILL_PARTS`), print the
+    kernels compiled as one JSON line."""
+    with compile_notice(None) as log:
+        _compile("paper-single", set(part))
+    print(json.dumps({"kernels": log.kernels, "seconds": log.seconds}))
