@@ -18,7 +18,9 @@ UAV, ``FILE`` with ``-uav1``, ``-uav2``, ... before its suffix; the other format
 one file. Georeferenced scenarios are written in their own coordinates; a unitless one in a local
 frame: ``--origin LAT,LON,ALT`` (default PX4's simulator home) at the map corner, ``--scale``
 metres per world unit (default 1). Leg speeds are the ones ``uavplan fly`` flies (``--speed``, m/s
-of a UAV at the fleet speed; default 5 for a unitless scenario, its own speeds for one in metres). ``--altitude relative|amsl``: MAV_FRAME_GLOBAL_RELATIVE_ALT
+of a UAV at the fleet speed; default 5 for a unitless scenario, its own speeds for one in metres,
+slowed with their ratios kept so that none is over 15 m/s, which a ``speeds:`` line then says).
+``--altitude relative|amsl``: MAV_FRAME_GLOBAL_RELATIVE_ALT
 (above home, the ground under the start; default) or MAV_FRAME_GLOBAL (above mean sea level).
 
 Nothing is overwritten without ``--force``. Every mistake (a folder without a path, a corrupt
@@ -245,6 +247,8 @@ def describe_missions(ms: list, metres: float) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     from baselines.missionfiles import FORMATS, PER_UAV, Frame, write_mission
+    from uavplan_env.errors import ArgumentError
+    from uavplan_env.flight import FlightSettings, speed_scale
 
     sc, S, _result = load_result("export", args.result_dir, args.scenario)
     files = output_files(args.out_file, sc.n_uav, args.format in PER_UAV)
@@ -255,10 +259,16 @@ def run(args: argparse.Namespace) -> int:
     check_scale("export", sc, args.scale)
     ms = make_missions("export", sc, S, args)
     frame = Frame(scale=args.scale, origin=args.origin, altitude=args.altitude, speed=args.speed)
+    try:  # the speeds `uavplan fly` flies: refused here as there, and written as flown
+        note = speed_scale(sc, ms, FlightSettings(scale=args.scale, speed=args.speed))[1]
+    except ArgumentError as exc:
+        raise usage_error("export", f"argument --{option_name(exc)}: {exc}") from None
     texts = write_mission(args.format, sc, ms, frame)
     write_files("export", files, texts)
     for line in describe_missions(ms, frame.metres(sc)):
         print(line)
+    if note:
+        print(f"speeds: {note}")
     where = (
         "its georeference"
         if getattr(sc, "georef", None) is not None

@@ -16,8 +16,9 @@ home; home (``plannedHomePosition``, the WPL's item 0) is the ground under the U
 ``altitude="amsl"`` writes MAV_FRAME_GLOBAL (0), metres above mean sea level. GeoJSON, KML and CSV
 always carry the AMSL altitude (and CSV the relative one and the world coordinates too).
 
-Speeds in m/s as ``uavplan fly`` flies them (a unitless scenario: 5 m/s at the fleet speed unless
-``speed`` says otherwise). Per mission: one ``MAV_CMD_DO_CHANGE_SPEED`` (178, ground speed, m/s) wherever the leg speed
+Speeds in m/s as ``uavplan fly`` flies them (:func:`uavplan_env.flight.speed_scale`: a unitless
+scenario 5 m/s at the fleet speed unless ``speed`` says otherwise; one in metres its own speeds, slowed
+with their ratios kept so that none is over ``MAX_SPEED``, 15 m/s). Per mission: one ``MAV_CMD_DO_CHANGE_SPEED`` (178, ground speed, m/s) wherever the leg speed
 changes (at the start, and again only if it changes), then one ``MAV_CMD_NAV_WAYPOINT`` (16) per
 point, start first. The ``.plan`` also holds a geofence: the map box as an inclusion polygon and
 each no-fly zone as an exclusion circle (a fence is 2-D: it forbids the zone at every altitude,
@@ -36,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from uavplan_env.flight.mission import Mission
-from uavplan_env.flight.quadrotor import DEFAULT_SCALE, FlightSettings
+from uavplan_env.flight.quadrotor import DEFAULT_SCALE, FlightSettings, speed_scale
 from uavplan_env.scenario import Scenario
 
 __all__ = [
@@ -118,16 +119,19 @@ def _points(sc: Scenario, m: Mission, frame: Frame) -> tuple[np.ndarray, np.ndar
     return g, alt, home
 
 
-def _speeds_ms(m: Mission, frame: Frame, sc: Scenario) -> np.ndarray:
-    """(k - 1,) m/s of each leg: the settings' rule (:meth:`FlightSettings.speed_for`)."""
-    speed = FlightSettings(scale=frame.scale, speed=frame.speed).speed_for(sc)
-    return m.speed if speed is None else m.speed * (speed / float(sc.speed))
+def speed_factor(sc: Scenario, ms: list[Mission], frame: Frame) -> float:
+    """m/s per world unit of speed of the fleet ``ms``: the speeds ``uavplan fly`` flies
+    (:func:`uavplan_env.flight.speed_scale`; ``ArgumentError`` for a speed it refuses)."""
+    return speed_scale(sc, ms, FlightSettings(scale=frame.scale, speed=frame.speed))[0]
 
 
-def _items(sc: Scenario, m: Mission, frame: Frame) -> tuple[list[tuple[int, int, list[float]]], np.ndarray]:
-    """The mission's MAVLink items as (command, frame, params[7]) and home (3,) lon, lat, alt."""
+def _items(
+    sc: Scenario, m: Mission, frame: Frame, factor: float
+) -> tuple[list[tuple[int, int, list[float]]], np.ndarray]:
+    """The mission's MAVLink items as (command, frame, params[7]) and home (3,) lon, lat, alt;
+    ``factor``: :func:`speed_factor` of the fleet."""
     g, alt, home = _points(sc, m, frame)
-    speeds = _speeds_ms(m, frame, sc)
+    speeds = m.speed * factor
     fr = MAV_FRAME[frame.altitude]
     items: list[tuple[int, int, list[float]]] = []
     current = None
@@ -141,10 +145,11 @@ def _items(sc: Scenario, m: Mission, frame: Frame) -> tuple[list[tuple[int, int,
     return items, home
 
 
-def qgc_plan(sc: Scenario, m: Mission, frame: Frame) -> str:
-    """QGroundControl's ``.plan`` JSON of one mission (QGC's documented layout, version 1 / mission 2)."""
-    items, home = _items(sc, m, frame)
-    speeds = _speeds_ms(m, frame, sc)
+def qgc_plan(sc: Scenario, m: Mission, frame: Frame, factor: float) -> str:
+    """QGroundControl's ``.plan`` JSON of one mission (QGC's documented layout, version 1 / mission 2);
+    ``factor``: :func:`speed_factor` of the fleet."""
+    items, home = _items(sc, m, frame, factor)
+    speeds = m.speed * factor
     mode = QGC_ALT_MODE[frame.altitude]
     out_items = []
     for k, (cmd, fr, params) in enumerate(items, start=1):
@@ -191,10 +196,11 @@ def qgc_plan(sc: Scenario, m: Mission, frame: Frame) -> str:
     return json.dumps(plan, indent=2, allow_nan=False) + "\n"
 
 
-def wpl(sc: Scenario, m: Mission, frame: Frame) -> str:
+def wpl(sc: Scenario, m: Mission, frame: Frame, factor: float) -> str:
     """The plain-text ``QGC WPL 110`` mission of MAVLink tools: item 0 is home (MAV_FRAME_GLOBAL),
-    then the items; tab-separated, as mavlink.io's file-format page gives it."""
-    items, home = _items(sc, m, frame)
+    then the items; tab-separated, as mavlink.io's file-format page gives it. ``factor``:
+    :func:`speed_factor` of the fleet."""
+    items, home = _items(sc, m, frame, factor)
     rows = [(0, 1, 0, MAV_CMD_NAV_WAYPOINT, [0.0, 0.0, 0.0, 0.0, float(home[1]), float(home[0]), float(home[2])])]
     rows += [(k, 0, fr, cmd, params) for k, (cmd, fr, params) in enumerate(items, start=1)]
     lines = ["QGC WPL 110"]
@@ -204,13 +210,13 @@ def wpl(sc: Scenario, m: Mission, frame: Frame) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _properties(sc: Scenario, m: Mission, frame: Frame, name: str) -> dict[str, Any]:
+def _properties(sc: Scenario, m: Mission, frame: Frame, name: str, factor: float) -> dict[str, Any]:
     return {
         "name": name,
         "uav": m.uav + 1,
         "scenario": sc.name,
         "method": m.method,
-        "speed_m_s": _speeds_ms(m, frame, sc).tolist(),
+        "speed_m_s": (m.speed * factor).tolist(),
         "world_free": m.free,
         "reason": m.reason,
         "first_bad_leg": m.first_bad_leg,
@@ -221,10 +227,11 @@ def _properties(sc: Scenario, m: Mission, frame: Frame, name: str) -> dict[str, 
 
 def geojson(sc: Scenario, ms: list[Mission], frame: Frame) -> str:
     """A GeoJSON FeatureCollection (RFC 7946: lon, lat, alt): per UAV a LineString and its points."""
+    factor = speed_factor(sc, ms, frame)
     features = []
     for m in ms:
         g, _alt, _home = _points(sc, m, frame)
-        props = _properties(sc, m, frame, f"uav{m.uav + 1}")
+        props = _properties(sc, m, frame, f"uav{m.uav + 1}", factor)
         features.append(
             {"type": "Feature", "geometry": {"type": "LineString", "coordinates": g.tolist()}, "properties": props}
         )
@@ -270,9 +277,10 @@ def csv_text(sc: Scenario, ms: list[Mission], frame: Frame) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(CSV_COLUMNS)
+    factor = speed_factor(sc, ms, frame)
     for m in ms:
         g, _alt, home = _points(sc, m, frame)
-        speeds = _speeds_ms(m, frame, sc)
+        speeds = m.speed * factor
         for k in range(g.shape[0]):
             x, y, z = m.points[k]
             sp = f"{speeds[k]:.6g}" if k < speeds.size else ""
@@ -295,10 +303,10 @@ def csv_text(sc: Scenario, ms: list[Mission], frame: Frame) -> str:
 
 def write_mission(fmt: str, sc: Scenario, ms: list[Mission], frame: Frame) -> list[str]:
     """The text of each file of format ``fmt``: one per UAV for ``qgc-plan`` and ``wpl``, else one."""
-    if fmt == "qgc-plan":
-        return [qgc_plan(sc, m, frame) for m in ms]
-    if fmt == "wpl":
-        return [wpl(sc, m, frame) for m in ms]
+    if fmt in PER_UAV:
+        factor = speed_factor(sc, ms, frame)  # the fleet's: a scenario in metres is slowed as a whole
+        write = qgc_plan if fmt == "qgc-plan" else wpl
+        return [write(sc, m, frame, factor) for m in ms]
     if fmt == "geojson":
         return [geojson(sc, ms, frame)]
     if fmt == "kml":

@@ -3,6 +3,7 @@ files read back by real clients (pymavlink's waypoint loader, shapely, pyproj's 
 
 from __future__ import annotations
 
+import csv
 import json
 
 import numpy as np
@@ -152,7 +153,6 @@ def test_geojson_loads_in_shapely(detour) -> None:
 
 
 def test_kml_and_csv_hold_every_point(detour) -> None:
-    import csv
     import xml.etree.ElementTree as ET
 
     sc, _S, ms = detour
@@ -247,3 +247,67 @@ def test_export_bad_folders_and_files(result_dirs, tmp_path, capsys) -> None:
         main(["export", str(result_dirs / "paper-single"), "--format", "wpl", "--out", str(existing), "--force"]) == 1
     )
     assert existing.read_text().startswith("QGC WPL 110")
+
+
+# ------------------------------------------------------------------ the speeds written are the speeds flown
+def metric_fleet(**kw) -> ue.Scenario:
+    """Two UAVs in metres at 20 and 10 m/s: over fly's MAX_SPEED (15), so flown at 15 and 7.5."""
+    base = dict(
+        starts=[[100, 2000, 50], [100, 3000, 50]],
+        goals=[[4900, 2000, 50], [4900, 3000, 50]],
+        height_grid=ue.HeightGrid(np.zeros((2, 2)), (0.0, 5000.0, 0.0, 5000.0)),
+        x_range=(0.0, 5000.0),
+        y_range=(0.0, 5000.0),
+        z_range=(0.0, 500.0),
+        units="m",
+        speed=20.0,
+        uav_speed=(None, 10.0),
+        min_clearance=10.0,
+        penalty=2.5e7,
+        penalty_slope=5e4,
+        name="metric-fleet",
+    )
+    base.update(kw)
+    return ue.Scenario(**base)
+
+
+def test_a_metric_scenario_is_exported_at_the_speeds_it_is_flown() -> None:
+    """The mission files of a scenario in metres say the speeds ``uavplan fly`` flies: 20 and 10 m/s
+    slowed as a fleet to 15 and 7.5 (they said 20 and 10, past RotorPy's envelope and fly's 15)."""
+    from uavplan_env.flight import MAX_SPEED, FlightSettings, speed_scale
+
+    sc = metric_fleet()
+    S = np.stack([np.linspace(a, b, 31) for a, b in zip(sc.starts, sc.goals, strict=True)])
+    ms = missions(sc, S, spacing=500.0)
+    factor, note = speed_scale(sc, ms, FlightSettings())
+    assert factor == pytest.approx(MAX_SPEED / 20.0) and "flown at 0.75 of the scenario's speeds" in note
+    plans = [json.loads(t)["mission"] for t in mf.write_mission("qgc-plan", sc, ms, mf.Frame())]
+    assert [p["cruiseSpeed"] for p in plans] == pytest.approx([15.0, 7.5])
+    changes = [i["params"][1] for p in plans for i in p["items"] if i["command"] == mf.MAV_CMD_DO_CHANGE_SPEED]
+    assert changes == pytest.approx([15.0, 7.5])
+    rows = list(csv.DictReader(mf.write_mission("csv", sc, ms, mf.Frame())[0].splitlines()))
+    assert {(r["uav"], r["speed_m_s"]) for r in rows if r["speed_m_s"]} == {("1", "15"), ("2", "7.5")}
+    # an explicit speed is the fleet's speed in m/s, not slowed: 10 at the fleet speed flies 10 and 5
+    plans = [json.loads(t)["mission"] for t in mf.write_mission("qgc-plan", sc, ms, mf.Frame(speed=10.0))]
+    assert [p["cruiseSpeed"] for p in plans] == pytest.approx([10.0, 5.0])
+    assert speed_scale(sc, ms, FlightSettings(speed=10.0)) == (0.5, "")
+
+
+def test_export_says_when_the_speeds_are_slowed_and_refuses_what_fly_refuses(tmp_path, capsys) -> None:
+    toml = tmp_path / "metric.toml"
+    ue.save_scenario(metric_fleet(uav_speed=(None, 30.0)), toml)  # 20 and 30 m/s: flown at 10 and 15
+    run = tmp_path / "run"
+    plan = ["plan", "--scenario", str(toml), "--algorithm", "straight", "--quiet", "--no-pictures", "--out", str(run)]
+    assert main(plan) == 0
+    out = tmp_path / "m.plan"
+    export = ["export", str(run), "--scenario", str(toml)]
+    assert main([*export, "--format", "qgc-plan", "--spacing", "500", "--out", str(out)]) == 0
+    assert "speeds: flown at 0.5 of the scenario's speeds (at most 15 m/s)" in capsys.readouterr().out
+    cruise = [json.loads((tmp_path / f"m-uav{u}.plan").read_text())["mission"]["cruiseSpeed"] for u in (1, 2)]
+    assert cruise == pytest.approx([10.0, 15.0])
+    # --speed 12 at the fleet speed takes UAV 2 to 18 m/s: refused in one line, as fly refuses it
+    with pytest.raises(SystemExit) as exc:
+        main([*export, "--format", "wpl", "--speed", "12", "--out", str(tmp_path / "x.wpl")])
+    err = capsys.readouterr().err.strip()
+    assert exc.value.code == 2 and "argument --speed" in err and "at most 15 m/s" in err and "\n" not in err
+    assert not (tmp_path / "x-uav1.wpl").exists()

@@ -72,6 +72,7 @@ __all__ = [
     "fly",
     "ramp_length",
     "require_rotorpy",
+    "speed_scale",
     "trajectory",
 ]
 
@@ -574,6 +575,34 @@ def _shared_clock(flights: list[UAVFlight], dt: float) -> tuple[np.ndarray, np.n
     return t, pos
 
 
+def _mission_speeds(sc: Scenario, missions: list[Mission]) -> np.ndarray:
+    """(len(missions),) each mission's speed, world units per time unit (its UAV flies one speed)."""
+    return np.array([float(m.speed[0]) if m.speed.size else float(sc.speed) for m in missions])
+
+
+def speed_scale(sc: Scenario, missions: list[Mission], settings: FlightSettings) -> tuple[float, str]:
+    """The factor from the missions' speeds (``Mission.speed``, world units per time unit) to the m/s
+    they are flown at, and a note ("" unless the scenario's speeds were slowed). With ``settings.speed``
+    (m/s of a UAV at the fleet speed) the factor is it over the fleet speed; for a scenario in metres
+    flown at its own speeds it is 1, times ``MAX_SPEED`` over the fastest UAV's speed when that is over
+    :data:`MAX_SPEED` (the UAVs' ratios kept). :func:`fly` flies these speeds and ``uavplan export``
+    writes them. ``ArgumentError`` when a speed would not be finite and > 0, or when an explicit
+    ``settings.speed`` takes a UAV over :data:`MAX_SPEED`."""
+    speed = settings.speed_for(sc)
+    factor = 1.0 if speed is None else speed / float(sc.speed)
+    speeds = _mission_speeds(sc, missions) * factor
+    if not np.all(np.isfinite(speeds) & (speeds > 0)):
+        raise ArgumentError(f"speed: the UAVs would fly at {speeds.tolist()} m/s; allowed: finite speeds > 0")
+    if speeds.max() <= MAX_SPEED:
+        return factor, ""
+    if speed is not None:
+        raise ArgumentError(
+            f"speed: the UAVs would fly at up to {speeds.max():.3g} m/s; allowed: at most {MAX_SPEED:g} m/s"
+        )
+    slow = MAX_SPEED / speeds.max()
+    return factor * slow, f"flown at {slow:.3g} of the scenario's speeds (at most {MAX_SPEED:g} m/s)"
+
+
 def fly(
     sc: Scenario,
     missions: list[Mission],
@@ -589,20 +618,8 @@ def fly(
         raise ArgumentError(f"missions: got {len(missions)}; allowed: one per UAV of {sc.name!r} ({sc.n_uav})")
     scale = settings.scale_for(sc)
     world = World(sc) if world is None else world
-    v_units = np.array([float(m.speed[0]) if m.speed.size else float(sc.speed) for m in missions])
-    speed = settings.speed_for(sc)
-    factor = 1.0 if speed is None else speed / float(sc.speed)
-    speeds = v_units * factor
-    if not np.all(np.isfinite(speeds) & (speeds > 0)):
-        raise ArgumentError(f"speed: the UAVs would fly at {speeds.tolist()} m/s; allowed: finite speeds > 0")
-    note = ""
-    if speeds.max() > MAX_SPEED:
-        if speed is not None:
-            raise ArgumentError(
-                f"speed: the UAVs would fly at up to {speeds.max():.3g} m/s; allowed: at most {MAX_SPEED:g} m/s"
-            )
-        note = f"flown at {MAX_SPEED / speeds.max():.3g} of the scenario's speeds (at most {MAX_SPEED:g} m/s)"
-        speeds = speeds * (MAX_SPEED / speeds.max())
+    factor, note = speed_scale(sc, missions, settings)
+    speeds = _mission_speeds(sc, missions) * factor
     flights = []
     with _legacy_seed(int(settings.seed)):
         for m, v in zip(missions, speeds, strict=True):
