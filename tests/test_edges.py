@@ -406,16 +406,19 @@ def test_a_second_bench_run_on_a_locked_out_is_refused_at_once(tmp_path, capsys)
     assert (out / RESULTS).read_bytes() == before
 
 
-def _resume_sweep(out):
-    """``--resume`` of the toy sweep (24 runs of 0.1 s, 2 workers) into ``out``, in a Python of its own."""
+def _resume_sweep(out, go=None):
+    """``--resume`` of the toy sweep (24 runs of 0.1 s, 2 workers) into ``out``, in a Python of its own;
+    with ``go`` (a path), the process imports everything first, then waits for that file to exist."""
     import subprocess
     import sys
     from pathlib import Path
 
     here = Path(__file__).parent
+    wait = "" if go is None else f"import time;\nwhile not Path({str(go)!r}).exists(): time.sleep(0.01)\n"
     code = (
         f"import sys; sys.path.insert(0, {str(here)!r}); import test_bench_engine as t; from pathlib import Path;"
-        "from baselines.bench.runner import run_benchmark;"
+        "from baselines.bench.runner import run_benchmark\n"
+        f"{wait}"
         f"sys.exit(run_benchmark(t.toy_args(Path({str(out)!r}), '--runs', '6', '--delay', '0.1', '--workers', '2', "
         "'--resume')))"
     )
@@ -425,13 +428,16 @@ def _resume_sweep(out):
 def test_two_concurrent_resumes_leave_no_duplicate(tmp_path):
     from baselines.bench.store import read_results
 
-    out = tmp_path / "o"
+    out, go = tmp_path / "o", tmp_path / "go"
+    # the second process imports before the first starts, and waits: on a loaded machine its imports
+    # took longer than the whole first sweep, which then had ended (and let it go through) by its start
+    second = _resume_sweep(out, go=go)
     first = _resume_sweep(out)
     try:
         deadline = time.time() + 60
         while not (out / "results.csv").exists() and time.time() < deadline:
             time.sleep(0.02)
-        second = _resume_sweep(out)  # the same --resume again, while the first one runs
+        go.touch()  # the same --resume again, while the first one runs
         second.wait(timeout=120)
         assert second.returncode == 2 and b"is in use by another" in second.stderr.read()
     finally:
