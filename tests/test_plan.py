@@ -299,3 +299,16 @@ def test_the_progress_lines_count_evaluations_and_end_at_the_spent_budget(tmp_pa
     assert plan.planned_evaluations(args) == 30  # no fixed schedule: the budget
     args.max_evals = None
     assert plan.planned_evaluations(args) is None  # counts iterations
+
+
+def test_the_progress_bar_opens_after_every_kernel_is_compiled(tmp_path, monkeypatch):
+    """The bar's clock starts after the warm-up (the cost kernels and a few iterations of the
+    optimizer's own code): a first run's compile inside it read "25 % at 5.6 s, 100 % at 6.0 s" for PSO."""
+    from baselines import progress
+
+    events: list[str] = []
+    warm, bar = plan._warm_up, progress.progress_bar
+    monkeypatch.setattr(plan, "_warm_up", lambda *a, **k: (events.append("warm-up"), warm(*a, **k))[1])
+    monkeypatch.setattr(progress, "progress_bar", lambda *a, **k: (events.append("bar"), bar(*a, **k))[1])
+    assert plan.run(_args(tmp_path, "--algorithm", "pso", "--pop-size", "4", "--iterations", "3", "--no-pictures")) == 0
+    assert events[:2] == ["warm-up", "bar"]
