@@ -1130,7 +1130,7 @@ def fleet_work(cs: CompiledScenario, U: int) -> FleetWork:
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _fleet_one(
     p: int,
     C: np.ndarray,
