@@ -1088,8 +1088,9 @@ def separation_terms(
 
 #: The per-thread work arrays of the fleet kernel (:func:`fleet_work`): the arc-length stage's
 #: (:data:`ArcWork`), the interval lengths (n_uav, n - 1), the building stage's scratch and the
-#: clock positions (n_uav, n, 3), the terrain stage's scratch (:func:`sample_terms`) and the
-#: segment stage's (:func:`segment_terms`).
+#: clock positions (n_uav, n, 3), the terrain stage's scratch (:func:`sample_terms`), the
+#: segment stage's (:func:`segment_terms`) and a fleet's samples (n_uav, n, 3) when the caller
+#: keeps none (``raw_numba(..., samples=False)``).
 FleetWork = tuple[
     ArcWork,
     np.ndarray,
@@ -1104,6 +1105,7 @@ FleetWork = tuple[
     np.ndarray,
     np.ndarray,
     SegWork,
+    np.ndarray,
 ]
 
 
@@ -1127,6 +1129,7 @@ def fleet_work(cs: CompiledScenario, U: int) -> FleetWork:
         np.empty(n + 3),
         np.empty(n + 3),
         seg_work(n),
+        np.empty((U, n, 3)),
     )
 
 
@@ -1154,12 +1157,15 @@ def _fleet_one(
     max_turn: np.ndarray,
 ) -> None:
     """Every raw quantity of fleet ``p`` (cost.raw_numpy): the stages above, in the reference's order.
-    An inactive UAV (``active[p, u]`` False) is sampled but scored nothing (its outputs stay 0)."""
+    An inactive UAV (``active[p, u]`` False) is sampled but scored nothing (its outputs stay 0).
+    ``S`` (pop, n_uav, n, 3) receives the samples, or is empty (0, n_uav, n, 3) when the caller
+    keeps none: each fleet's are then written into the work array (no store of pop x n x 3 floats)."""
     U = C.shape[1]
-    arcw, seg, ts, hid, hfr, seen, blo, pos, idx, hx, hy, hz, sw = work
+    arcw, seg, ts, hid, hfr, seen, blo, pos, idx, hx, hy, hz, sw, fs = work
+    Sp = S[p] if S.shape[0] > 0 else fs
     nb = cs.bldg_box.shape[0]
     for u in range(U):
-        Su = S[p, u]
+        Su = Sp[u]
         arc_length_samples(C[p, u], cs.dense_first, cs.dense_spans, arcw, Su)
         if not active[p, u]:
             continue
@@ -1189,7 +1195,7 @@ def _fleet_one(
         max_turn[p, u] = tmax
     if U < 2:
         return
-    clock_positions(S[p], length[p], seg, cs.synchronous, cs.speed_ratio, active[p], pos)
+    clock_positions(Sp, length[p], seg, cs.synchronous, cs.speed_ratio, active[p], pos)
     separation_terms(pos, cs.safe_separation, active[p], pair_viol[p], pair_depth[p], shortcuts)
 
 
@@ -1531,16 +1537,21 @@ def exact_tables(cs: CompiledScenario) -> Tables:
 
 
 def raw_numba(
-    cs: CompiledScenario, C: np.ndarray, active: np.ndarray | None = None, prefilter: bool = True
-) -> tuple[RawTerms, np.ndarray]:
+    cs: CompiledScenario,
+    C: np.ndarray,
+    active: np.ndarray | None = None,
+    prefilter: bool = True,
+    samples: bool = True,
+) -> tuple[RawTerms, np.ndarray | None]:
     """The raw per-UAV quantities (:class:`~uavplan_env.cost.raw.RawTerms`) and the arc-length samples
     of control points ``C`` (pop, n_uav, n_control, 3), from the fused numba kernel; ``active``
     (pop, n_uav) bool or None (all): an inactive UAV's quantities are 0 and it is in no pair.
     ``prefilter=False`` turns the exact-by-proof shortcuts off (:func:`exact_tables`), for tests:
-    the results are bit-identical either way."""
+    the results are bit-identical either way. ``samples=False``: the samples are not kept (None
+    instead of them; a cost call that returns none saves their memory traffic, 2.4 KB per path)."""
     P, U = C.shape[:2]
     out = RawTerms.empty(P, U)
-    S = np.empty((P, U, cs.n_samples, 3))
+    S = np.empty((P if samples else 0, U, cs.n_samples, 3))
     if not prefilter:  # one grid cell holding every building: each segment box-tests them all
         cs = cs._replace(**building_grid(cs.bldg_box, 1))
     args = (
@@ -1564,4 +1575,4 @@ def raw_numba(
             fleet_parallel(*args, min(P, CHUNKS_PER_THREAD * numba.get_num_threads()))
     else:
         fleet_serial(*args)
-    return out, S
+    return out, S if samples else None

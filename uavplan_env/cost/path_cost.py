@@ -358,9 +358,11 @@ class PathCost:
         for a in range(
             0, max(P, 1), step
         ):  # memory-bounded chunks, never fleets (an empty population: one empty chunk)
-            raw, chunk = self._raw(self.control_points(W[a : a + step]), None if A is None else A[a : a + step])
+            raw, chunk = self._raw(
+                self.control_points(W[a : a + step]), None if A is None else A[a : a + step], return_samples
+            )
             raws.append(raw)
-            if return_samples:
+            if chunk is not None:
                 samples.append(chunk)
         raw = raws[0] if len(raws) == 1 else RawTerms.concat(raws)
         S = (samples[0] if len(samples) == 1 else np.concatenate(samples)) if return_samples else None
@@ -439,11 +441,15 @@ class PathCost:
         S = _interp_rows(cum, cum[:, -1:] * np.linspace(0.0, 1.0, self.n_samples), R).reshape(P, U, self.n_samples, 3)
         return self.assemble(raw_from_samples(self.compiled, S, A), S if return_samples else None)
 
-    def _raw(self, C: np.ndarray, active: np.ndarray | None = None) -> tuple[RawTerms, np.ndarray]:
+    def _raw(
+        self, C: np.ndarray, active: np.ndarray | None = None, samples: bool = True
+    ) -> tuple[RawTerms, np.ndarray | None]:
+        """The raw quantities of control points ``C`` by the backend, and the samples (the numba
+        kernel keeps none when ``samples`` is False: None)."""
         if self.backend == "numba":
             from uavplan_env import _kernels
 
-            return _kernels.raw_numba(self.compiled, C, active)
+            return _kernels.raw_numba(self.compiled, C, active, samples=samples)
         return raw_numpy(self.compiled, C, active)
 
     def assemble(self, raw: RawTerms, samples: np.ndarray | None = None) -> CostResult:
