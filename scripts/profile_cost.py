@@ -55,7 +55,7 @@ def cpu_us(fn: Callable[[], Any], rounds: int, seconds: float) -> float:
 def _stages(C, cs, consts, pinv, bounds, frame, S, upto):  # noqa: ANN001, ANN201
     """The kernel's per-path stages in its order, stages 1..``upto`` only, every output summed
     (so that none is optimised away); fleets' clock and pairs as stage 5."""
-    work = K.arc_work(cs.dense_weights)
+    work = K.arc_work(cs.dense_weights, S.shape[2])
     P, U, n = S.shape[0], S.shape[1], S.shape[2]
     seg = np.empty((U, n - 1))
     pos = np.empty((U, n, 3))

@@ -95,7 +95,7 @@ def test_kernel_stages_match_the_reference_functions(name: str, kernels: Any) ->
 
     # arc_length_samples: control points -> samples
     S = cost.arc_length_samples(cs, C)
-    work = kernels.arc_work(cs.dense_weights)
+    work = kernels.arc_work(cs.dense_weights, n)
     for p in range(P):
         for u in range(U):
             Su = np.empty((n, 3))

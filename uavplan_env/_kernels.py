@@ -579,17 +579,35 @@ def box_out(x: float, y: float, z: float, box: np.ndarray) -> float:
 # uavplan_env.cost, for one path (one fleet for the clock and separation stages); tested stage by
 # stage against it in tests/test_cost_backends.py.
 #: The work arrays of :func:`arc_length_samples` (:func:`arc_work`): the four dense basis-weight
-#: rows, then the dense polyline's x, y, z and its chord lengths, each its own 1-D array.
-ArcWork = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+#: rows, then the dense polyline's x, y, z, its chord lengths and the running length before each
+#: chord, each its own 1-D array (n_dense,); the chord of each sample (n_samples + 1,) int64, and the
+#: sample fractions j / (n_samples - 1) (n_samples,).
+ArcWork = tuple[
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+]
 
 
 @njit(cache=True)
-def arc_work(wts: np.ndarray) -> ArcWork:
-    """Fresh work arrays of :func:`arc_length_samples` for the dense weights ``wts`` (4, n_dense):
+def arc_work(wts: np.ndarray, n: int) -> ArcWork:
+    """Fresh work arrays of :func:`arc_length_samples` for the dense weights ``wts`` (4, n_dense)
+    and paths of ``n`` samples:
     each weight row copied and each polyline row allocated on its own (one separate 1-D array per
     row is what lets LLVM vectorise the dense loops: rows of one 2-D scratch array measured about
     0.6 us per path slower), once per chunk of fleets, never per path."""
     m = wts.shape[1]
+    tj = np.empty(n)
+    for j in range(n):
+        tj[j] = j / (n - 1)
     return (
         wts[0].copy(),
         wts[1].copy(),
@@ -599,6 +617,9 @@ def arc_work(wts: np.ndarray) -> ArcWork:
         np.empty(m),
         np.empty(m),
         np.empty(m),
+        np.empty(m),
+        np.empty(n + 1, dtype=np.int64),
+        tj,
     )
 
 
@@ -606,12 +627,12 @@ def arc_work(wts: np.ndarray) -> ArcWork:
 def arc_length_samples(Cu: np.ndarray, first: np.ndarray, spans: np.ndarray, work: ArcWork, Su: np.ndarray) -> None:
     """The samples Su (n_samples, 3) equally spaced along the length of one path's spline, from its
     control points Cu (n_control, 3): the dense spline (banded basis ``first``, ``spans`` of the
-    CompiledScenario, its weights in ``work``), its chord lengths, and in one pass their running sum
-    and the inverse interpolation. ``work``: :func:`arc_work` (the weight rows; the dense polyline
-    x, y, z and its chord lengths are written)."""
+    CompiledScenario, its weights in ``work``), its chord lengths, their running sum with each
+    sample's chord, and the inverse interpolation. ``work``: :func:`arc_work` (the weight rows and
+    the fractions j / (n - 1) are read, the rest written)."""
     n = Su.shape[0]
     M = first.shape[0]
-    w0r, w1r, w2r, w3r, dxs, dys, dzs, cum = work
+    w0r, w1r, w2r, w3r, dxs, dys, dzs, cum, cpre, chord, tj = work
     for b in range(spans.shape[0] - 1):  # rows of one span share their 4 control points
         f0 = first[spans[b]]
         c0x, c0y, c0z = Cu[f0, 0], Cu[f0, 1], Cu[f0, 2]
@@ -650,24 +671,36 @@ def arc_length_samples(Cu: np.ndarray, first: np.ndarray, spans: np.ndarray, wor
         a0 += cum[i]
         i += 1
     Ld = (a0 + a1) + (a2 + a3)
-    # ... then one pass: the running sum of the chords, each sample emitted on the chord where
-    # the running sum first exceeds its arc length s_j = Ld j / (n - 1) (numpy.searchsorted's
-    # side="right" less one, as the reference), at its fraction of that chord
-    j = 0
-    s = 0.0
-    c0 = 0.0
+    # ... then the running sum of the chords, and each sample j on the chord where the running sum
+    # first exceeds its arc length s_j = Ld j / (n - 1) (numpy.searchsorted's side="right" less
+    # one, as the reference; the last chord takes the rest), without a branch per chord: chord i
+    # writes its index at the first sample not below the running sum before it, cnt_{i-1} (a
+    # chord holding no sample is overwritten by the next), and a running maximum gives the samples
+    # after the first of a chord their chord. cnt_i = #{j : j <= c_i (n - 1) / Ld}; where
+    # s_j = c_i up to rounding a sample may fall on the neighbouring chord at its end (fraction 1
+    # or 0: the same point to rounding). The branchy merge it replaces (a loop over the chords
+    # with a rarely taken, badly predicted emission) was 2.9 us per path, this 2.0.
+    inv = (n - 1) / Ld if Ld > 0.0 else 0.0
+    for j in range(n + 1):
+        chord[j] = 0
+    c = 0.0
+    prev = np.uint64(0)
     for i in range(1, M):
-        sl = cum[i]
-        c1 = c0 + sl
-        while j < n and (s < c1 or i == M - 1):
-            f = (s - c0) / sl if sl > 0.0 else 0.0
-            f = min(max(f, 0.0), 1.0)
-            Su[j, 0] = dxs[i - 1] + f * (dxs[i] - dxs[i - 1])
-            Su[j, 1] = dys[i - 1] + f * (dys[i] - dys[i - 1])
-            Su[j, 2] = dzs[i - 1] + f * (dzs[i] - dzs[i - 1])
-            j += 1
-            s = Ld * (j / (n - 1))
-        c0 = c1
+        cpre[i] = c
+        c = c + cum[i]
+        chord[prev] = i
+        prev = np.uint64(min(int(c * inv) + 1, n))
+    top = 1
+    for j in range(n):
+        top = max(top, chord[j])
+        k = np.uint64(top)
+        km = np.uint64(top - 1)
+        sl = cum[k]
+        f = (Ld * tj[j] - cpre[k]) / sl if sl > 0.0 else 0.0
+        f = min(max(f, 0.0), 1.0)
+        Su[j, 0] = dxs[km] + f * (dxs[k] - dxs[km])
+        Su[j, 1] = dys[km] + f * (dys[k] - dys[km])
+        Su[j, 2] = dzs[km] + f * (dzs[k] - dzs[km])
 
 
 @njit(cache=True, inline="always")
@@ -1116,7 +1149,7 @@ def fleet_work(cs: CompiledScenario, U: int) -> FleetWork:
     n = cs.n_samples
     nb = cs.bldg_box.shape[0]
     return (
-        arc_work(cs.dense_weights),
+        arc_work(cs.dense_weights, n),
         np.empty((U, n - 1)),
         np.empty(cs.bldg_max_edges + 2),
         np.empty(nb, dtype=np.int64),
