@@ -35,33 +35,16 @@ and the fleet-level stages of the kernel (the shared clock and the pair separati
 from __future__ import annotations
 
 import argparse
-import time
-from collections.abc import Callable
 from typing import Any
 
 import numba
 import numpy as np
 import threadpoolctl
 from numba import njit
+from profile_cost import cpu_us  # the timing loop of both profiles (this directory is on sys.path)
 
 from uavplan_env import _kernels
 from uavplan_env.envs.fleet_vector import FleetVectorEnv
-
-
-def cpu_us(fn: Callable[[], Any], rounds: int, seconds: float) -> float:
-    """Best per-call process CPU time of ``fn`` over ``rounds`` rounds of about ``seconds``, microseconds."""
-    fn()
-    best = float("inf")
-    for _ in range(rounds):
-        calls, t0 = 0, time.process_time()
-        while True:
-            fn()
-            calls += 1
-            dt = time.process_time() - t0
-            if dt >= seconds:
-                break
-        best = min(best, dt / calls * 1e6)
-    return best
 
 
 def main() -> None:

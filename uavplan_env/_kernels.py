@@ -798,6 +798,22 @@ def seg_work(n: int) -> SegWork:
 
 
 @njit(cache=True, inline="always")
+def zone_near(
+    x0: float, y0: float, z0: float, dx: float, dy: float, dz: float, cx: float, cy: float, R: float, top: float
+) -> bool:
+    """The box prefilter of :func:`seg_radars` and :func:`seg_noflys` as a mask (no branch, so the
+    zone loops vectorise): the segment's bounding box meets the zone's, ``(cx, cy)`` +- ``R``
+    horizontally and below ``top`` (R for a radar's sphere, H for a no-fly cylinder)."""
+    return (
+        (min(x0, x0 + dx) <= cx + R)
+        & (max(x0, x0 + dx) >= cx - R)
+        & (min(y0, y0 + dy) <= cy + R)
+        & (max(y0, y0 + dy) >= cy - R)
+        & (min(z0, z0 + dz) <= top)
+    )
+
+
+@njit(cache=True, inline="always")
 def radar_zone(q: int, radars: np.ndarray, nseg: int, sw: SegWork) -> bool:
     """Radar ``q`` against every interval of a path (``sw`` holds them, :func:`segment_terms`): adds
     each interval's depth ``R - closest distance`` to its radar sum (0.0 where it stays outside);
@@ -815,13 +831,7 @@ def radar_zone(q: int, radars: np.ndarray, nseg: int, sw: SegWork) -> bool:
         dx = exs[k]
         dy = eys[k]
         dz = ezs[k]
-        near = (
-            (min(x0, x0 + dx) <= cx + R)
-            & (max(x0, x0 + dx) >= cx - R)
-            & (min(y0, y0 + dy) <= cy + R)
-            & (max(y0, y0 + dy) >= cy - R)
-            & (min(z0, z0 + dz) <= R)
-        )
+        near = zone_near(x0, y0, z0, dx, dy, dz, cx, cy, R, R)
         d2 = seg_d2(cx - x0, cy - y0, -z0, dx, dy, dz, dds[k])
         hit = near & (d2 < R * R)
         rsum[k] += R - math.sqrt(d2) if hit else 0.0
@@ -847,13 +857,7 @@ def nofly_zone(q: int, nofly: np.ndarray, nseg: int, sw: SegWork) -> bool:
         dx = exs[k]
         dy = eys[k]
         dz = ezs[k]
-        near = (
-            (min(x0, x0 + dx) <= cx + R)
-            & (max(x0, x0 + dx) >= cx - R)
-            & (min(y0, y0 + dy) <= cy + R)
-            & (max(y0, y0 + dy) >= cy - R)
-            & (min(z0, z0 + dz) <= H)
-        )
+        near = zone_near(x0, y0, z0, dx, dy, dz, cx, cy, R, H)
         flat = dz == 0.0
         dzs = 1.0 if flat else dz
         ta = (0.0 - z0) / dzs
