@@ -773,9 +773,19 @@ def sample_terms(
 
 
 #: The work arrays of :func:`segment_terms` (:func:`seg_work`): each interval's start x, y, z, its
-#: offset dx, dy, dz, its squared length, and its summed radar and no-fly depths, each (n - 1,).
+#: offset dx, dy, dz, its squared length, and its summed radar and no-fly depths, each (n - 1,);
+#: the indices of the intervals steeper than the climb limit (n - 1,) int64.
 SegWork = tuple[
-    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
 ]
 
 
@@ -794,6 +804,7 @@ def seg_work(n: int) -> SegWork:
         np.empty(m),
         np.empty(m),
         np.empty(m),
+        np.empty(m, dtype=np.int64),
     )
 
 
@@ -819,7 +830,7 @@ def radar_zone(q: int, radars: np.ndarray, nseg: int, sw: SegWork) -> bool:
     each interval's depth ``R - closest distance`` to its radar sum (0.0 where it stays outside);
     True when any interval enters the sphere. :func:`seg_radars`'s tests, box prefilter included,
     as masks instead of branches (so the loop runs 4 intervals at a time): the same bits."""
-    x0s, y0s, z0s, exs, eys, ezs, dds, rsum, _ = sw
+    x0s, y0s, z0s, exs, eys, ezs, dds, rsum, _, _ = sw
     cx = radars[q, 0]
     cy = radars[q, 1]
     R = radars[q, 2]
@@ -844,7 +855,7 @@ def nofly_zone(q: int, nofly: np.ndarray, nseg: int, sw: SegWork) -> bool:
     """No-fly zone ``q`` against every interval of a path: :func:`seg_noflys`'s tests (box
     prefilter, clipping to the height slab, closest horizontal approach) as masks, adding each
     interval's depth to its no-fly sum; True when any interval enters the cylinder. The same bits."""
-    x0s, y0s, z0s, exs, eys, ezs, _, _, nsum = sw
+    x0s, y0s, z0s, exs, eys, ezs, _, _, nsum, _ = sw
     cx = nofly[q, 0]
     cy = nofly[q, 1]
     R = nofly[q, 2]
@@ -896,7 +907,7 @@ def segment_terms(
     radars = cs.radars
     nofly = cs.nofly
     nseg = Su.shape[0] - 1
-    x0s, y0s, z0s, exs, eys, ezs, dds, rs, ns = sw
+    x0s, y0s, z0s, exs, eys, ezs, dds, rs, ns, steep = sw
     for k in range(nseg):
         x0 = Su[k, 0]
         y0 = Su[k, 1]
@@ -917,25 +928,33 @@ def segment_terms(
         ns[k] = 0.0
     tan2 = cs.tan_climb_max[u] * cs.tan_climb_max[u]
     climb_max = cs.climb_max[u]
+    # one pass without a data-dependent branch (selects; the steep intervals' indices written
+    # at a running count), then the flight-path angle of the steep ones only, in interval order:
+    # the same bits as the interval-by-interval branches, which mispredicted on random paths
     L = 0.0
-    cbad = False
-    csum = 0.0
     smax = 0.0
+    nsteep = 0
     for k in range(nseg):
         sl = seg_u[k]
         L += sl
-        if sl > cs.leg_eps:
-            # squared forms (no sqrt per interval): |dz| > tan(c) h  <=>  dz^2 > tan(c)^2 h^2
-            dx = exs[k]
-            dy = eys[k]
-            dz = ezs[k]
-            h2 = dx * dx + dy * dy
-            dz2 = dz * dz
-            if dz2 > tan2 * h2:
-                cbad = True
-                csum += max(math.atan2(abs(dz), math.sqrt(h2)) - climb_max, 0.0)
-            if dz2 > smax * h2:  # steepest interval by its squared slope dz^2 / h^2
-                smax = dz2 / h2 if h2 > 0.0 else math.inf
+        # squared forms (no sqrt per interval): |dz| > tan(c) h  <=>  dz^2 > tan(c)^2 h^2
+        dx = exs[k]
+        dy = eys[k]
+        dz = ezs[k]
+        h2 = dx * dx + dy * dy
+        dz2 = dz * dz
+        ok = sl > cs.leg_eps
+        steep[np.uint64(nsteep)] = k
+        nsteep += ok & (dz2 > tan2 * h2)
+        slope = dz2 / (h2 if h2 > 0.0 else 1.0)
+        slope = slope if h2 > 0.0 else math.inf
+        smax = slope if ok & (dz2 > smax * h2) else smax  # the steepest by its squared slope dz^2 / h^2
+    cbad = nsteep > 0
+    csum = 0.0
+    for i in range(nsteep):
+        k = steep[i]
+        dz = ezs[k]
+        csum += max(math.atan2(abs(dz), math.sqrt(exs[k] * exs[k] + eys[k] * eys[k])) - climb_max, 0.0)
     rbad = False
     for q in range(radars.shape[0]):
         rbad |= radar_zone(q, radars, nseg, sw)
