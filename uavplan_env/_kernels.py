@@ -825,6 +825,19 @@ def zone_near(
 
 
 @njit(cache=True, inline="always")
+def n_near(nseg: int, sw: SegWork, cx: float, cy: float, R: float, top: float) -> int:
+    """How many intervals of a path (``sw``, :func:`segment_terms`) have a box that meets the
+    zone's (:func:`zone_near`): a count without a branch (vectorises), so that a zone no interval
+    comes near is skipped whole (the exact loop would add 0.0 to every sum). On random paths 10-75 %
+    of the paths come near no box of a given zone of paper-single."""
+    x0s, y0s, z0s, exs, eys, ezs = sw[0], sw[1], sw[2], sw[3], sw[4], sw[5]
+    m = 0
+    for k in range(nseg):
+        m += zone_near(x0s[k], y0s[k], z0s[k], exs[k], eys[k], ezs[k], cx, cy, R, top)
+    return m
+
+
+@njit(cache=True, inline="always")
 def radar_zone(q: int, radars: np.ndarray, nseg: int, sw: SegWork) -> bool:
     """Radar ``q`` against every interval of a path (``sw`` holds them, :func:`segment_terms`): adds
     each interval's depth ``R - closest distance`` to its radar sum (0.0 where it stays outside);
@@ -835,6 +848,8 @@ def radar_zone(q: int, radars: np.ndarray, nseg: int, sw: SegWork) -> bool:
     cy = radars[q, 1]
     R = radars[q, 2]
     hit_any = False
+    if n_near(nseg, sw, cx, cy, R, R) == 0:
+        return hit_any
     for k in range(nseg):
         x0 = x0s[k]
         y0 = y0s[k]
@@ -861,6 +876,8 @@ def nofly_zone(q: int, nofly: np.ndarray, nseg: int, sw: SegWork) -> bool:
     R = nofly[q, 2]
     H = nofly[q, 3]
     hit_any = False
+    if n_near(nseg, sw, cx, cy, R, H) == 0:
+        return hit_any
     for k in range(nseg):
         x0 = x0s[k]
         y0 = y0s[k]
