@@ -35,11 +35,17 @@ ground alone, which is all the terrain check reads: buildings are their own cate
 exactly by their own stage (:func:`building_terms`), never through the terrain height.
 
 SIMD (issue 28): the loops that hold most of a path's arithmetic are written without calls or
-branches so that LLVM runs them 4 doubles at a time (AVX2): the peaks' ``exp(-e)`` over the samples
-the bound table does not clear (:func:`exp_neg`, :func:`sample_terms`), and each radar and no-fly
-zone over all intervals of a path (:func:`radar_zone`, :func:`nofly_zone`, their prefilters as
-masks), and a path's length in 4 running sums (:func:`arc_length_samples`). Other sums keep the
-reference's order, so the changes of rounding are ``exp_neg``'s and the length's.
+branches so that LLVM runs them 4 doubles at a time (AVX2): the dense spline and its chords, the
+peaks' ``exp(-e)`` over the samples the bound table does not clear (:func:`exp_neg`,
+:func:`sample_terms`), and each radar and no-fly zone over all intervals of a path
+(:func:`radar_zone`, :func:`nofly_zone`, their prefilters as masks, :func:`zone_near`), and a
+path's length in 4 running sums (:func:`arc_length_samples`). Two rules make that happen. An
+array index that numba cannot prove non-negative (a loop from a start read from memory) gets a
+wraparound select per access, which turns vector loads and stores into scalar gathers: such loops
+index by ``np.uint64`` (the dense spline's loop ran 4.7x slower without it). And data-dependent
+branches that random paths mispredict are replaced by selects and by writes at a running count
+(each sample's chord, the steep intervals of the climb test). Other sums keep the reference's
+order, so the changes of rounding are ``exp_neg``'s and the length's.
 
 The approximations: a Gaussian peak whose exponent exceeds ``PEAK_CUTOFF`` (= 36) is skipped,
 changing the terrain height by less than ``h * exp(-36)`` (about 2.3e-14 for h = 100, one ulp of
