@@ -170,8 +170,10 @@ def _compile(scenario: Any, todo: set[str]) -> None:
 
 
 #: The parts of :func:`fill_cache`, one subprocess each, balanced by their compile times from an empty
-#: cache (2026-12-21 00:00 UTC, load 1-2 on the 2-core machine, one process at a time): the serial cost
-#: kernel with the terrain tables 62 s and the World's kernel 23 s; the threaded cost kernel 73 s.
+#: cache, one part at a time (``NUMBA_CACHE_DIR=$(mktemp -d) python -c "from uavplan_env.warmup import
+#: _fill_part; _fill_part(['serial'])"`` prints the kernels and seconds; 2026-12-21 00:00 UTC, load 1-2
+#: on the 2-core machine): the serial cost kernel with the terrain tables 62 s and the World's kernel
+#: 23 s; the threaded cost kernel 73 s.
 FILL_PARTS: tuple[tuple[str, ...], ...] = (("serial", "world"), ("parallel",))
 
 
