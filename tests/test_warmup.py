@@ -69,7 +69,10 @@ def test_after_warm_up_cost_world_and_planner_calls_compile_nothing():
         ue.World(sc).points_free(np.array([start, goal]))
         cost(W)
         cost(np.repeat(W, _kernels.PARALLEL_MIN_PATHS, axis=0))
+        cost(W, active=np.ones((1, sc.n_uav), dtype=bool))  # a full mask (the fleet envs' fleet_size)
+        cost(W, active=np.ones(sc.n_uav, dtype=bool))
     assert log.kernels == []
+    assert len(_kernels.fleet_serial.signatures) == 1  # a mask is the warmed type (was a read-only view)
     assert len(_kernels.world_segments.signatures) == 1  # one signature whatever the inputs' flags
 
 

@@ -328,7 +328,9 @@ class PathCost:
             )
         if A.shape not in ((self.n_uav,), (pop, self.n_uav)):
             raise ArgumentError(f"active: expected shape {want}, got {A.shape}; allowed: None or a bool array {want}")
-        A = np.broadcast_to(A, (pop, self.n_uav))
+        # a writable copy: broadcast_to's view is read-only, and numba compiles a read-only array as
+        # another type (a second fleet kernel signature, ~60 s cold, outside warm_up's)
+        A = np.array(np.broadcast_to(A, (pop, self.n_uav)))
         empty = np.flatnonzero(~A.any(axis=1))
         if empty.size:
             raise ArgumentError(
