@@ -60,6 +60,14 @@ _IMPORT_STDERR = sys.stderr
 #: The open :func:`compile_notice` blocks, innermost last: only the innermost one reports.
 _OPEN: list[object] = []
 
+#: The notice's opening, printed when the first compile starts; :func:`_done` completes the line.
+_NOTICE = "compiling numba kernels (once per machine; numba caches them on disk) ..."
+
+
+def _done(n: int, seconds: float) -> str:
+    """The notice's ending: `` done, N kernels in S s``."""
+    return f" done, {n} kernel{'s' * (n != 1)} in {seconds:.1f} s"
+
 
 @contextmanager
 def compile_notice(file: IO[str] | None = sys.stderr, enabled: bool = True) -> Iterator[CompileLog]:
@@ -89,9 +97,7 @@ def compile_notice(file: IO[str] | None = sys.stderr, enabled: bool = True) -> I
                 disp = ev.data.get("dispatcher") if isinstance(ev.data, dict) else None
                 log.kernels.append(getattr(disp, "__name__", "?"))
                 if file is not None and reporting and not state["said"]:
-                    print(
-                        "compiling numba kernels (once per machine; numba caches them on disk) ...", end="", file=file
-                    )
+                    print(_NOTICE, end="", file=file)
                     file.flush()
                     state["said"] = True
             state["depth"] += 1
@@ -114,8 +120,7 @@ def compile_notice(file: IO[str] | None = sys.stderr, enabled: bool = True) -> I
         if reporting:
             _OPEN.remove(me)
         if state["said"] and file is not None:
-            n = len(log.kernels)
-            print(f" done, {n} kernel{'s' * (n != 1)} in {log.seconds:.1f} s", file=file, flush=True)
+            print(_done(len(log.kernels), log.seconds), file=file, flush=True)
 
 
 def _straight_control_points(cs: Any, n_waypoints: int, fleets: int) -> np.ndarray:
@@ -229,13 +234,8 @@ def fill_cache(processes: int = 2, file: IO[str] | None = None, timeout: float =
     if failed:
         raise RuntimeError(failed)
     if log.kernels and file is not None:
-        n = len(log.kernels)
-        print(
-            f"compiling numba kernels (once per machine; numba caches them on disk) ... done, {n} kernel"
-            f"{'s' * (n != 1)} in {log.seconds:.1f} s ({len(parts)} process{'es' * (len(parts) != 1)})",
-            file=file,
-            flush=True,
-        )
+        processes_used = f"{len(parts)} process{'es' * (len(parts) != 1)}"
+        print(f"{_NOTICE}{_done(len(log.kernels), log.seconds)} ({processes_used})", file=file, flush=True)
     return log
 
 
