@@ -1,6 +1,7 @@
 """Where one path's cost goes: the fused kernel's stages timed one by one (one thread, CPU time).
 
-For ``--scenario`` (default ``paper-single``) on ``--pop`` random decision vectors (the layout of
+For ``--scenario`` (default ``paper-single``; ``dem-city``: the 10 km city of 300 buildings of
+``scripts/bench_cost.py --only buildings``) on ``--pop`` random decision vectors (the layout of
 ``scripts/bench_cost.py``), each stage of :mod:`uavplan_env._kernels` is run alone over the whole
 population by a small compiled loop (on the samples the kernel itself produced), and timed as the
 best of ``--rounds`` rounds of about ``--seconds`` of process CPU time:
@@ -10,6 +11,7 @@ best of ``--rounds`` rounds of about ``--seconds`` of process CPU time:
 * ``sample_terms``: terrain and map box per sample (with the bound table, as the kernel runs;
   also without it: every sample's exact height);
 * ``segment_terms``: interval lengths, climb, radar and no-fly segment tests;
+* ``building_terms``: the buildings' grid walk and exact prism tests (scenarios with buildings);
 * ``turn_terms``: the turning angles;
 * ``clock_positions`` + ``separation_terms`` (fleets of two or more UAVs);
 
@@ -54,7 +56,8 @@ def cpu_us(fn: Callable[[], Any], rounds: int, seconds: float) -> float:
 @njit(cache=False)
 def _stages(C, cs, consts, pinv, bounds, frame, S, upto):  # noqa: ANN001, ANN201
     """The kernel's per-path stages in its order, stages 1..``upto`` only, every output summed
-    (so that none is optimised away); fleets' clock and pairs as stage 5."""
+    (so that none is optimised away); the buildings as stage 4 (nothing without buildings, as in the
+    kernel), fleets' clock and pairs as stage 6."""
     work = K.arc_work(cs.dense_weights, S.shape[2])
     P, U, n = S.shape[0], S.shape[1], S.shape[2]
     seg = np.empty((U, n - 1))
@@ -68,6 +71,11 @@ def _stages(C, cs, consts, pinv, bounds, frame, S, upto):  # noqa: ANN001, ANN20
     hy = np.empty(n + 3)
     hz = np.empty(n + 3)
     sw = K.seg_work(n)
+    nb = cs.bldg_box.shape[0]
+    ts = np.empty(cs.bldg_max_edges + 2)
+    hid = np.empty(nb, dtype=np.int64)
+    hfr = np.empty(nb)
+    seen = np.empty(nb, dtype=np.int64)
     acc = 0.0
     for p in range(P):
         for u in range(U):
@@ -80,10 +88,13 @@ def _stages(C, cs, consts, pinv, bounds, frame, S, upto):  # noqa: ANN001, ANN20
                 q = K.segment_terms(Su, cs, seg[u], u, sw)
                 L[u] = q[0]
                 acc += q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7]
-            if upto >= 4:
+            if upto >= 4 and nb:
+                b = K.building_terms(Su, cs, ts, hid, hfr, seen)
+                acc += b[0] + b[1]
+            if upto >= 5:
                 t = K.turn_terms(Su, seg[u], cs, u)
                 acc += t[0] + t[1] + t[2] + t[3]
-        if upto >= 5 and U > 1:
+        if upto >= 6 and U > 1:
             K.clock_positions(S[p], L, seg, cs.synchronous, cs.speed_ratio, act, pos)
             K.separation_terms(pos, cs.safe_separation, act, pv, pd, True)
             acc += pd.sum()
@@ -94,6 +105,7 @@ STAGES = (
     "arc_length_samples",
     "sample_terms",
     "segment_terms",
+    "building_terms",
     "turn_terms",
     "clock_positions + separation_terms",
 )
@@ -110,7 +122,12 @@ def main() -> None:
     print(
         f"{a.scenario}, pop {a.pop}, one thread; load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())}"
     )
-    sc = ue.load_scenario(a.scenario)
+    if a.scenario == "dem-city":  # the issue-24 city of scripts/bench_cost.py (--only buildings)
+        from bench_cost import city_on_dem
+
+        sc = city_on_dem()
+    else:
+        sc = ue.load_scenario(a.scenario)
     prob = ue.PlanningProblem(sc, encoding="free")
     W = prob.decode(np.random.default_rng(0).uniform(prob.lower, prob.upper, (a.pop, prob.dim)))
     cost = ue.PathCost(sc)
@@ -123,12 +140,13 @@ def main() -> None:
     P, U = C.shape[:2]
     paths = P * U
     S2 = np.empty_like(S)
-    upto = 5 if U > 1 else 4
-    cum = [0.0] + [
-        cpu_us(lambda k=k: _stages(C, cs, consts, pinv, bounds, frame, S2, k), a.rounds, a.seconds)
-        for k in range(1, upto + 1)
-    ]
-    rows = [(STAGES[k - 1], cum[k] - cum[k - 1]) for k in range(1, upto + 1)]
+    upto = 6 if U > 1 else 5
+    nb = cs.bldg_box.shape[0]
+    cum = [0.0]
+    for k in range(1, upto + 1):  # without buildings, stage 4 is stage 3 again
+        stage = (lambda k=k: _stages(C, cs, consts, pinv, bounds, frame, S2, k)) if k != 4 or nb else None
+        cum.append(cpu_us(stage, a.rounds, a.seconds) if stage else cum[-1])
+    rows = [(STAGES[k - 1], cum[k] - cum[k - 1]) for k in range(1, upto + 1) if k != 4 or nb]
     rows += [
         ("stages 1-%d in one pass" % upto, cum[upto]),
         (

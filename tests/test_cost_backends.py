@@ -113,7 +113,6 @@ def test_kernel_stages_match_the_reference_functions(name: str, kernels: Any) ->
         np.empty(nb, np.int64),
         np.empty(nb),
         np.empty(nb, np.int64),
-        np.empty(6),
     )
     seg = np.empty((P, U, n - 1))
     scratch_t = (np.empty(n, np.int64), np.empty(n + 3), np.empty(n + 3), np.empty(n + 3))

@@ -419,59 +419,22 @@ def grid_cell(v: float, lo: float, scale: float, n: int) -> int:
 
 
 @njit(cache=True, inline="always")
-def visit_cell(
-    c: int,
-    nh: int,
-    x0: float,
-    y0: float,
-    z0: float,
-    dx: float,
-    dy: float,
-    dz: float,
-    lo: np.ndarray,
-    gstart: np.ndarray,
-    gids: np.ndarray,
-    box: np.ndarray,
-    edges: np.ndarray,
-    estart: np.ndarray,
-    ts: np.ndarray,
-    hid: np.ndarray,
-    hfr: np.ndarray,
-    seen: np.ndarray,
-    stamp: int,
-) -> int:
-    """The buildings of grid cell ``c`` not yet seen by this segment (``seen[b] == stamp``): box
-    test (``lo`` = the segment's xlo, xhi, ylo, yhi, zlo), then the exact test; each hit inserted
-    into ``hid``/``hfr`` in building order. Returns the new hit count."""
-    for r in range(gstart[c], gstart[c + 1]):
-        b = gids[r]
-        if seen[b] == stamp:
-            continue
-        seen[b] = stamp
-        if lo[0] > box[b, 1] or lo[1] < box[b, 0] or lo[2] > box[b, 3] or lo[3] < box[b, 2] or lo[4] > box[b, 4]:
-            continue
-        # the footprint's box wholly on one side of the segment's line (beyond lo[5], far above the
-        # rounding of these products) cannot meet the segment: a diagonal segment's box overlaps many
-        # buildings its line misses
-        s0 = dx * (box[b, 2] - y0) - dy * (box[b, 0] - x0)
-        s1 = dx * (box[b, 2] - y0) - dy * (box[b, 1] - x0)
-        s2 = dx * (box[b, 3] - y0) - dy * (box[b, 0] - x0)
-        s3 = dx * (box[b, 3] - y0) - dy * (box[b, 1] - x0)
-        if (s0 > lo[5] and s1 > lo[5] and s2 > lo[5] and s3 > lo[5]) or (
-            s0 < -lo[5] and s1 < -lo[5] and s2 < -lo[5] and s3 < -lo[5]
-        ):
-            continue
-        h, f = seg_building(x0, y0, z0, dx, dy, dz, box[b, 4], edges, estart[b], estart[b + 1], ts)
-        if h:
-            k = nh  # insertion by building id: hits are rare, a few per segment at most
-            while k > 0 and hid[k - 1] > b:
-                hid[k] = hid[k - 1]
-                hfr[k] = hfr[k - 1]
-                k -= 1
-            hid[k] = b
-            hfr[k] = f
-            nh += 1
-    return nh
+def boxes_apart(
+    xlo: float,
+    xhi: float,
+    ylo: float,
+    yhi: float,
+    zlo: float,
+    bx0: float,
+    bx1: float,
+    by0: float,
+    by1: float,
+    top: float,
+) -> bool:
+    """A segment's box (x, y ranges, lowest z) and a prism's (footprint box ``bx0..by1``, roof
+    ``top``) apart: the segment cannot meet the prism. Bitwise ``|`` of the five comparisons, no
+    branch per comparison (which random segments mispredict)."""
+    return (xlo > bx1) | (xhi < bx0) | (ylo > by1) | (yhi < by0) | (zlo > top)
 
 
 @njit(cache=True, inline="always")
@@ -495,7 +458,6 @@ def seg_buildings(
     hfr: np.ndarray,
     seen: np.ndarray,
     stamp: int,
-    lo: np.ndarray,
 ) -> tuple[bool, float]:
     """Buildings test of one segment: (inside any prism, summed length inside the prisms).
 
@@ -511,29 +473,35 @@ def seg_buildings(
     scratch ``hid``, ``hfr``), so the sum is the same bits whatever the grid (the reference sums in
     that order too). The grid and building arrays come one by one (``bgrid_frame``, ``bgrid_n``,
     ``bgrid_start``, ``bgrid_ids``, ``bgrid_top``, ``bldg_box``, ``bldg_edges``, ``bldg_start`` of the
-    CompiledScenario), not as the struct: a call per segment then moves no reference counts of the
-    struct's other arrays. Cheap rejections before a building's exact test: the segment above the highest
-    roof (``bgrid_frame[6]``) or above every roof of a cell (``bgrid_top``), the boxes apart, the
-    footprint's box on one side of the segment's line. ``lo``: scratch of 6."""
+    CompiledScenario), not as the struct: a call then moves no reference counts of the struct's
+    other arrays. Cheap rejections before a building's exact test: the segment above the highest
+    roof (``bgrid_frame[6]``) or above every roof of a cell (``bgrid_top``), the boxes apart
+    (:func:`boxes_apart`), the footprint's box on one side of the segment's line.
+
+    The cell loop is written out here, not as a function per cell: an inlined call that takes
+    arrays still moves their reference counts (atomic increments and decrements), and a segment
+    visits about ten cells (issue 28: a call per cell made the city's building stage 4x slower)."""
     x1 = x0 + dx
     y1 = y0 + dy
-    lo[0] = min(x0, x1)
-    lo[1] = max(x0, x1)
-    lo[2] = min(y0, y1)
-    lo[3] = max(y0, y1)
-    lo[4] = min(z0, z0 + dz)
-    if lo[0] > fr[1] or lo[1] < fr[0] or lo[2] > fr[3] or lo[3] < fr[2] or lo[4] > fr[6]:
+    xlo = min(x0, x1)
+    xhi = max(x0, x1)
+    ylo = min(y0, y1)
+    yhi = max(y0, y1)
+    zlo = min(z0, z0 + dz)
+    if boxes_apart(xlo, xhi, ylo, yhi, zlo, fr[0], fr[1], fr[2], fr[3], fr[6]):
         return False, 0.0  # off the buildings' union box, or above the highest roof
-    lo[5] = 1e-9 * (abs(dx) + abs(dy)) * (1.0 + abs(x0) + abs(y0) + abs(dx) + abs(dy) + fr[7])
+    # beyond side, far above the rounding of the products below, the footprint's box is wholly on
+    # one side of the segment's line: a diagonal segment's box overlaps many buildings its line misses
+    side = 1e-9 * (abs(dx) + abs(dy)) * (1.0 + abs(x0) + abs(y0) + abs(dx) + abs(dy) + fr[7])
     nx = gn[0]
     ny = gn[1]
     xmajor = abs(dx) >= abs(dy)
     if xmajor:
-        u0, du, ulo, uhi, fu, su, nu = x0, dx, lo[0], lo[1], fr[0], fr[4], nx
-        v0, dv, vlo, vhi, fv, sv, nv = y0, dy, lo[2], lo[3], fr[2], fr[5], ny
+        u0, du, ulo, uhi, fu, su, nu = x0, dx, xlo, xhi, fr[0], fr[4], nx
+        v0, dv, vlo, vhi, fv, sv, nv = y0, dy, ylo, yhi, fr[2], fr[5], ny
     else:
-        u0, du, ulo, uhi, fu, su, nu = y0, dy, lo[2], lo[3], fr[2], fr[5], ny
-        v0, dv, vlo, vhi, fv, sv, nv = x0, dx, lo[0], lo[1], fr[0], fr[4], nx
+        u0, du, ulo, uhi, fu, su, nu = y0, dy, ylo, yhi, fr[2], fr[5], ny
+        v0, dv, vlo, vhi, fv, sv, nv = x0, dx, xlo, xhi, fr[0], fr[4], nx
     m0 = grid_cell(ulo, fu, su, nu)
     m1 = grid_cell(uhi, fu, su, nu)
     slope = dv / du if m1 > m0 else 0.0  # |slope| <= 1; m1 > m0 implies du != 0
@@ -554,11 +522,33 @@ def seg_buildings(
         n1 = grid_cell(b, fv, sv, nv)
         for n in range(n0, n1 + 1):
             c = n * nx + m if xmajor else m * nx + n
-            if lo[4] > gtop[c]:  # above every roof of the cell
+            if zlo > gtop[c]:  # above every roof of the cell
                 continue
-            nh = visit_cell(
-                c, nh, x0, y0, z0, dx, dy, dz, lo, gstart, gids, box, edges, estart, ts, hid, hfr, seen, stamp
-            )
+            for r in range(gstart[c], gstart[c + 1]):
+                bi = gids[r]
+                if seen[bi] == stamp:
+                    continue
+                seen[bi] = stamp
+                if boxes_apart(xlo, xhi, ylo, yhi, zlo, box[bi, 0], box[bi, 1], box[bi, 2], box[bi, 3], box[bi, 4]):
+                    continue
+                s0 = dx * (box[bi, 2] - y0) - dy * (box[bi, 0] - x0)
+                s1 = dx * (box[bi, 2] - y0) - dy * (box[bi, 1] - x0)
+                s2 = dx * (box[bi, 3] - y0) - dy * (box[bi, 0] - x0)
+                s3 = dx * (box[bi, 3] - y0) - dy * (box[bi, 1] - x0)
+                if ((s0 > side) & (s1 > side) & (s2 > side) & (s3 > side)) | (
+                    (s0 < -side) & (s1 < -side) & (s2 < -side) & (s3 < -side)
+                ):
+                    continue
+                h, f = seg_building(x0, y0, z0, dx, dy, dz, box[bi, 4], edges, estart[bi], estart[bi + 1], ts)
+                if h:
+                    k = nh  # insertion by building id: hits are rare, a few per segment at most
+                    while k > 0 and hid[k - 1] > bi:
+                        hid[k] = hid[k - 1]
+                        hfr[k] = hfr[k - 1]
+                        k -= 1
+                    hid[k] = bi
+                    hfr[k] = f
+                    nh += 1
     if nh == 0:
         return False, 0.0
     frac = 0.0
@@ -1000,16 +990,18 @@ def building_terms(
     hid: np.ndarray,
     hfr: np.ndarray,
     seen: np.ndarray,
-    lo: np.ndarray,
 ) -> tuple[bool, float]:
     """The buildings along one path's samples Su (n, 3): (violated, depth = summed length inside the
-    prisms over the intervals / their number), by :func:`seg_buildings` on every interval; ``ts``
-    (at least ``cs.bldg_max_edges + 2``), ``hid``, ``hfr``, ``seen`` (n_bldg,), ``lo`` (6,): scratch
-    (``seen`` is reset here: interval k stamps k)."""
+    prisms over the intervals / their number), by :func:`seg_buildings` on every interval whose box
+    meets the buildings' union box below the highest roof (tested here first, on scalars read once:
+    most intervals of a path over a city miss it, and a call moves the reference counts of the
+    arrays it takes); ``ts`` (at least ``cs.bldg_max_edges + 2``), ``hid``, ``hfr``, ``seen``
+    (n_bldg,): scratch (``seen`` is reset here: interval k stamps k)."""
     nseg = Su.shape[0] - 1
     seen[:] = -1
     fr, gn, gstart, gids, gtop = cs.bgrid_frame, cs.bgrid_n, cs.bgrid_start, cs.bgrid_ids, cs.bgrid_top
     box, edges, estart = cs.bldg_box, cs.bldg_edges, cs.bldg_start
+    fx0, fx1, fy0, fy1, ftop = fr[0], fr[1], fr[2], fr[3], fr[6]
     bad = False
     dsum = 0.0
     for k in range(nseg):
@@ -1019,8 +1011,12 @@ def building_terms(
         dx = Su[k + 1, 0] - x0
         dy = Su[k + 1, 1] - y0
         dz = Su[k + 1, 2] - z0
+        x1 = x0 + dx
+        y1 = y0 + dy
+        if boxes_apart(min(x0, x1), max(x0, x1), min(y0, y1), max(y0, y1), min(z0, z0 + dz), fx0, fx1, fy0, fy1, ftop):
+            continue
         h, length = seg_buildings(
-            x0, y0, z0, dx, dy, dz, fr, gn, gstart, gids, gtop, box, edges, estart, ts, hid, hfr, seen, k, lo
+            x0, y0, z0, dx, dy, dz, fr, gn, gstart, gids, gtop, box, edges, estart, ts, hid, hfr, seen, k
         )
         if h:
             bad = True
@@ -1182,7 +1178,6 @@ FleetWork = tuple[
     np.ndarray,
     np.ndarray,
     np.ndarray,
-    np.ndarray,
     SegWork,
     np.ndarray,
 ]
@@ -1201,7 +1196,6 @@ def fleet_work(cs: CompiledScenario, U: int) -> FleetWork:
         np.empty(nb, dtype=np.int64),
         np.empty(nb),
         np.empty(nb, dtype=np.int64),
-        np.empty(6),
         np.empty((U, n, 3)),
         np.empty(n, dtype=np.int64),
         np.empty(n + 3),
@@ -1240,7 +1234,7 @@ def _fleet_one(
     ``S`` (pop, n_uav, n, 3) receives the samples, or is empty (0, n_uav, n, 3) when the caller
     keeps none: each fleet's are then written into the work array (no store of pop x n x 3 floats)."""
     U = C.shape[1]
-    arcw, seg, ts, hid, hfr, seen, blo, pos, idx, hx, hy, hz, sw, fs = work
+    arcw, seg, ts, hid, hfr, seen, pos, idx, hx, hy, hz, sw, fs = work
     Sp = S[p] if S.shape[0] > 0 else fs
     nb = cs.bldg_box.shape[0]
     for u in range(U):
@@ -1264,7 +1258,7 @@ def _fleet_one(
         depth[p, u, CLIMB] = cdepth
         max_climb[p, u] = cmax
         if nb:
-            bbad, bdepth = building_terms(Su, cs, ts, hid, hfr, seen, blo)
+            bbad, bdepth = building_terms(Su, cs, ts, hid, hfr, seen)
             viol[p, u, BUILDING] = bbad
             depth[p, u, BUILDING] = bdepth
         cv, turn_bad, turn_depth, tmax = turn_terms(Su, seg[u], cs, u)
@@ -1538,7 +1532,6 @@ def world_segments(
     hid = np.empty(nb, dtype=np.int64)
     hfr = np.empty(nb)
     seen = np.full(nb, -1, dtype=np.int64)
-    lo = np.empty(6)
     for i in range(A.shape[0]):
         x0, y0, z0 = A[i, 0], A[i, 1], A[i, 2]
         dx, dy, dz = B[i, 0] - x0, B[i, 1] - y0, B[i, 2] - z0
@@ -1551,7 +1544,7 @@ def world_segments(
         if nb:
             flags[i, BUILDING] = seg_buildings(
                 x0, y0, z0, dx, dy, dz, cs.bgrid_frame, cs.bgrid_n, cs.bgrid_start, cs.bgrid_ids, cs.bgrid_top,
-                cs.bldg_box, cs.bldg_edges, cs.bldg_start, ts, hid, hfr, seen, i, lo,
+                cs.bldg_box, cs.bldg_edges, cs.bldg_start, ts, hid, hfr, seen, i,
             )[0]  # fmt: skip
         flags[i, OUT_OF_MAP] = (
             box_out(x0, y0, z0, cs.check_box) > 0.0 or box_out(B[i, 0], B[i, 1], B[i, 2], cs.check_box) > 0.0
