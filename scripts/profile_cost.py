@@ -92,7 +92,7 @@ def _stages(C, cs, consts, pinv, bounds, frame, S, upto):  # noqa: ANN001, ANN20
                 b = K.building_terms(Su, cs, ts, hid, hfr, seen)
                 acc += b[0] + b[1]
             if upto >= 5:
-                t = K.turn_terms(Su, seg[u], cs, u)
+                t = K.turn_terms(seg[u], cs, u, sw)
                 acc += t[0] + t[1] + t[2] + t[3]
         if upto >= 6 and U > 1:
             K.clock_positions(S[p], L, seg, cs.synchronous, cs.speed_ratio, act, pos)

@@ -131,7 +131,7 @@ def test_kernel_stages_match_the_reference_functions(name: str, kernels: Any) ->
             got = kernels.building_terms(S[p, u], cs, *scratch_b)
             assert got[0] == building[0][p, u]
             np.testing.assert_allclose(got[1], building[1][p, u], rtol=1e-10, atol=1e-12)
-            got = kernels.turn_terms(S[p, u], seg[p, u], cs, u)
+            got = kernels.turn_terms(seg[p, u], cs, u, scratch_s)
             # the largest angle is acos(min cos): near a straight line one ulp of the cosine
             # (1.1e-16) moves it by sqrt(2.2e-16) ~ 1.5e-8 rad, hence its looser tolerance
             for g, w, tol in zip(got, (curve, *turn), (1e-12, 0, 1e-12, 1e-7), strict=True):

@@ -561,12 +561,11 @@ def seg_buildings(
 def box_out(x: float, y: float, z: float, box: np.ndarray) -> float:
     """Summed distance of the point outside the check box per axis (0 inside)."""
     o = 0.0
-    for a in range(3):
+    for a in range(3):  # selects, not branches (adding the 0.0 of an axis inside changes no bit)
         c = x if a == 0 else (y if a == 1 else z)
-        if c < box[a, 0]:
-            o += box[a, 0] - c
-        elif c > box[a, 1]:
-            o += c - box[a, 1]
+        lo = box[a, 0]
+        hi = box[a, 1]
+        o += (lo - c) if c < lo else ((c - hi) if c > hi else 0.0)
     return o
 
 
@@ -768,10 +767,14 @@ def sample_terms(
     return zvar / n, tbad, tgap / n, obad, osum / n
 
 
-#: The work arrays of :func:`segment_terms` (:func:`seg_work`): each interval's start x, y, z, its
-#: offset dx, dy, dz, its squared length, and its summed radar and no-fly depths, each (n - 1,);
-#: the indices of the intervals steeper than the climb limit (n - 1,) int64.
+#: The work arrays of :func:`segment_terms` (:func:`seg_work`): the samples' x, y, z (n,) (each
+#: interval's start), each interval's offset dx, dy, dz, its squared length, and its summed radar and no-fly depths, each (n - 1,);
+#: the indices of the intervals steeper than the climb limit (n - 1,) int64; then those of
+#: :func:`turn_terms` (which reads the offsets): each turn's clamped cosine (n - 1,) and the indices
+#: of the turns sharper than the limit (n - 1,) int64.
 SegWork = tuple[
+    np.ndarray,
+    np.ndarray,
     np.ndarray,
     np.ndarray,
     np.ndarray,
@@ -791,14 +794,16 @@ def seg_work(n: int) -> SegWork:
     so that the zone loops vectorise), once per chunk of fleets."""
     m = max(n - 1, 1)
     return (
+        np.empty(m + 1),
+        np.empty(m + 1),
+        np.empty(m + 1),
         np.empty(m),
         np.empty(m),
         np.empty(m),
         np.empty(m),
         np.empty(m),
         np.empty(m),
-        np.empty(m),
-        np.empty(m),
+        np.empty(m, dtype=np.int64),
         np.empty(m),
         np.empty(m, dtype=np.int64),
     )
@@ -839,7 +844,7 @@ def radar_zone(q: int, radars: np.ndarray, nseg: int, sw: SegWork) -> bool:
     each interval's depth ``R - closest distance`` to its radar sum (0.0 where it stays outside);
     True when any interval enters the sphere. :func:`seg_radars`'s tests, box prefilter included,
     as masks instead of branches (so the loop runs 4 intervals at a time): the same bits."""
-    x0s, y0s, z0s, exs, eys, ezs, dds, rsum, _, _ = sw
+    x0s, y0s, z0s, exs, eys, ezs, dds, rsum = sw[:8]
     cx = radars[q, 0]
     cy = radars[q, 1]
     R = radars[q, 2]
@@ -866,7 +871,8 @@ def nofly_zone(q: int, nofly: np.ndarray, nseg: int, sw: SegWork) -> bool:
     """No-fly zone ``q`` against every interval of a path: :func:`seg_noflys`'s tests (box
     prefilter, clipping to the height slab, closest horizontal approach) as masks, adding each
     interval's depth to its no-fly sum; True when any interval enters the cylinder. The same bits."""
-    x0s, y0s, z0s, exs, eys, ezs, _, _, nsum, _ = sw
+    x0s, y0s, z0s, exs, eys, ezs = sw[:6]
+    nsum = sw[8]
     cx = nofly[q, 0]
     cy = nofly[q, 1]
     R = nofly[q, 2]
@@ -920,25 +926,25 @@ def segment_terms(
     radars = cs.radars
     nofly = cs.nofly
     nseg = Su.shape[0] - 1
-    x0s, y0s, z0s, exs, eys, ezs, dds, rs, ns, steep = sw
-    for k in range(nseg):
-        x0 = Su[k, 0]
-        y0 = Su[k, 1]
-        z0 = Su[k, 2]
-        x0s[k] = x0
-        y0s[k] = y0
-        z0s[k] = z0
-        dx = Su[k + 1, 0] - x0
-        dy = Su[k + 1, 1] - y0
-        dz = Su[k + 1, 2] - z0
-        exs[k] = dx
-        eys[k] = dy
-        ezs[k] = dz
+    x0s, y0s, z0s, exs, eys, ezs, dds, rs, ns, steep = sw[:10]
+    for k in range(nseg + 1):  # the samples as three arrays: the strided loads once, ...
+        x0s[k] = Su[k, 0]
+        y0s[k] = Su[k, 1]
+        z0s[k] = Su[k, 2]
+    for k in range(nseg):  # ... then the intervals 4 at a time (unsigned indices: no wraparound select)
+        r = np.uint64(k)
+        r1 = np.uint64(k + 1)
+        dx = x0s[r1] - x0s[r]
+        dy = y0s[r1] - y0s[r]
+        dz = z0s[r1] - z0s[r]
+        exs[r] = dx
+        eys[r] = dy
+        ezs[r] = dz
         dd = dx * dx + dy * dy + dz * dz
-        dds[k] = dd
-        seg_u[k] = math.sqrt(dd)
-        rs[k] = 0.0
-        ns[k] = 0.0
+        dds[r] = dd
+        seg_u[r] = math.sqrt(dd)
+        rs[r] = 0.0
+        ns[r] = 0.0
     tan2 = cs.tan_climb_max[u] * cs.tan_climb_max[u]
     climb_max = cs.climb_max[u]
     # one pass without a data-dependent branch (selects; the steep intervals' indices written
@@ -1025,27 +1031,57 @@ def building_terms(
 
 
 @njit(cache=True, inline="always")
-def turn_terms(Su: np.ndarray, seg_u: np.ndarray, cs: CompiledScenario, u: int) -> tuple[float, bool, float, float]:
-    """The turning angles of one path's samples Su (n, 3) of UAV ``u`` (whose turn limit applies),
-    interval lengths seg_u (n-1,): (J_curve, turn violated, turn depth, largest angle in rad);
-    degenerate intervals skipped."""
+def turn_terms(seg_u: np.ndarray, cs: CompiledScenario, u: int, sw: SegWork) -> tuple[float, bool, float, float]:
+    """The turning angles of one path of UAV ``u`` (whose turn limit applies) from its interval
+    offsets (``sw``, written by :func:`segment_terms` just before) and lengths seg_u (n-1,):
+    (J_curve, turn violated, turn depth, largest angle in rad); degenerate intervals skipped (a
+    turn is between an interval and the last non-degenerate one before it).
+
+    Without a degenerate interval (every path but a few), the cosines of all turns are computed
+    first in a loop with no branch (it runs 4 turns at a time: their divisions were most of the
+    stage), then summed in order with the sharp turns' indices written at a running count, then
+    the ``acos`` of those only: the same bits as the turn-by-turn loop, which runs otherwise."""
     cos_max = cs.cos_theta_max[u]
     theta_max = cs.theta_max[u]
+    exs, eys, ezs = sw[3], sw[4], sw[5]
+    cw, sharp = sw[10], sw[11]
+    nseg = seg_u.shape[0]
+    eps = cs.leg_eps
+    ndeg = 0
+    for i in range(nseg):
+        ndeg += seg_u[i] <= eps
     cv = 0.0
     ex = 0.0
     bad = False
+    cmin = 1.0
+    if ndeg == 0:
+        for i in range(nseg - 1):
+            r = np.uint64(i)  # unsigned indices: no wraparound select per access (which blocks SIMD)
+            r1 = np.uint64(i + 1)
+            c = (exs[r] * exs[r1] + eys[r] * eys[r1] + ezs[r] * ezs[r1]) / (seg_u[r] * seg_u[r1])
+            cw[r] = min(max(c, -1.0), 1.0)
+        nsharp = 0
+        for i in range(nseg - 1):
+            c = cw[i]
+            cv += 1.0 - c
+            cmin = min(cmin, c)
+            sharp[np.uint64(nsharp)] = i
+            nsharp += c < cos_max
+        bad = nsharp > 0
+        for k in range(nsharp):
+            ex += max(math.acos(cw[sharp[k]]) - theta_max, 0.0)
+        return cv, bad, ex, math.acos(cmin)
     have = False
     ax = 0.0
     ay = 0.0
     az = 0.0
     na = 0.0
-    cmin = 1.0
-    for i in range(Su.shape[0] - 1):
-        bx = Su[i + 1, 0] - Su[i, 0]
-        by = Su[i + 1, 1] - Su[i, 1]
-        bz = Su[i + 1, 2] - Su[i, 2]
+    for i in range(nseg):
+        bx = exs[i]
+        by = eys[i]
+        bz = ezs[i]
         nb = seg_u[i]
-        if nb <= cs.leg_eps:
+        if nb <= eps:
             continue
         if have:
             c = (ax * bx + ay * by + az * bz) / (na * nb)
@@ -1261,7 +1297,7 @@ def _fleet_one(
             bbad, bdepth = building_terms(Su, cs, ts, hid, hfr, seen)
             viol[p, u, BUILDING] = bbad
             depth[p, u, BUILDING] = bdepth
-        cv, turn_bad, turn_depth, tmax = turn_terms(Su, seg[u], cs, u)
+        cv, turn_bad, turn_depth, tmax = turn_terms(seg[u], cs, u, sw)
         curve[p, u] = cv
         viol[p, u, TURN] = turn_bad
         depth[p, u, TURN] = turn_depth
