@@ -771,8 +771,12 @@ def sample_terms(
 #: interval's start), each interval's offset dx, dy, dz, its squared length, and its summed radar and no-fly depths, each (n - 1,);
 #: the indices of the intervals steeper than the climb limit (n - 1,) int64; then those of
 #: :func:`turn_terms` (which reads the offsets): each turn's clamped cosine (n - 1,) and the indices
-#: of the turns sharper than the limit (n - 1,) int64.
+#: of the turns sharper than the limit (n - 1,) int64; and what every no-fly zone's test of an
+#: interval shares (:func:`nofly_zone`): its squared horizontal length and the fraction at which it
+#: crosses the ground plane z = 0, each (n - 1,).
 SegWork = tuple[
+    np.ndarray,
+    np.ndarray,
     np.ndarray,
     np.ndarray,
     np.ndarray,
@@ -806,6 +810,8 @@ def seg_work(n: int) -> SegWork:
         np.empty(m, dtype=np.int64),
         np.empty(m),
         np.empty(m, dtype=np.int64),
+        np.empty(m),
+        np.empty(m),
     )
 
 
@@ -873,6 +879,7 @@ def nofly_zone(q: int, nofly: np.ndarray, nseg: int, sw: SegWork) -> bool:
     interval's depth to its no-fly sum; True when any interval enters the cylinder. The same bits."""
     x0s, y0s, z0s, exs, eys, ezs = sw[:6]
     nsum = sw[8]
+    hhs, tas = sw[12], sw[13]
     cx = nofly[q, 0]
     cy = nofly[q, 1]
     R = nofly[q, 2]
@@ -890,14 +897,14 @@ def nofly_zone(q: int, nofly: np.ndarray, nseg: int, sw: SegWork) -> bool:
         near = zone_near(x0, y0, z0, dx, dy, dz, cx, cy, R, H)
         flat = dz == 0.0
         dzs = 1.0 if flat else dz
-        ta = (0.0 - z0) / dzs
+        ta = tas[k]
         tb = (H - z0) / dzs
         lo = 0.0 if flat else max(0.0, min(ta, tb))
         hi = 1.0 if flat else min(1.0, max(ta, tb))
         slab = ((z0 >= 0.0) & (z0 <= H)) if flat else (lo <= hi)
         wx = cx - x0
         wy = cy - y0
-        hh = dx * dx + dy * dy
+        hh = hhs[k]
         t = (wx * dx + wy * dy) / (hh if hh > 0.0 else 1.0)
         t = t if hh > 0.0 else 0.0
         t = min(max(t, lo), hi)
@@ -927,6 +934,7 @@ def segment_terms(
     nofly = cs.nofly
     nseg = Su.shape[0] - 1
     x0s, y0s, z0s, exs, eys, ezs, dds, rs, ns, steep = sw[:10]
+    hhs, tas = sw[12], sw[13]
     for k in range(nseg + 1):  # the samples as three arrays: the strided loads once, ...
         x0s[k] = Su[k, 0]
         y0s[k] = Su[k, 1]
@@ -940,6 +948,8 @@ def segment_terms(
         exs[r] = dx
         eys[r] = dy
         ezs[r] = dz
+        hhs[r] = dx * dx + dy * dy
+        tas[r] = (0.0 - z0s[r]) / (1.0 if dz == 0.0 else dz)
         dd = dx * dx + dy * dy + dz * dz
         dds[r] = dd
         seg_u[r] = math.sqrt(dd)
@@ -957,10 +967,8 @@ def segment_terms(
         sl = seg_u[k]
         L += sl
         # squared forms (no sqrt per interval): |dz| > tan(c) h  <=>  dz^2 > tan(c)^2 h^2
-        dx = exs[k]
-        dy = eys[k]
         dz = ezs[k]
-        h2 = dx * dx + dy * dy
+        h2 = hhs[k]
         dz2 = dz * dz
         ok = sl > cs.leg_eps
         steep[np.uint64(nsteep)] = k
