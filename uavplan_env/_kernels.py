@@ -439,12 +439,10 @@ def boxes_apart(
 
 @njit(cache=True, inline="always")
 def seg_buildings(
-    x0: float,
-    y0: float,
-    z0: float,
-    dx: float,
-    dy: float,
-    dz: float,
+    A: np.ndarray,
+    B: np.ndarray,
+    k0: int,
+    k1: int,
     fr: np.ndarray,
     gn: np.ndarray,
     gstart: np.ndarray,
@@ -457,104 +455,117 @@ def seg_buildings(
     hid: np.ndarray,
     hfr: np.ndarray,
     seen: np.ndarray,
-    stamp: int,
 ) -> tuple[bool, float]:
-    """Buildings test of one segment: (inside any prism, summed length inside the prisms).
+    """Buildings test of the segments ``A[k] -> B[k]`` (rows x, y, z), k = k0 .. k1 - 1: (any of them
+    inside a prism, the sum over them in order of the length inside the prisms).
 
-    Only the buildings listed in the grid cells the segment passes through are visited, each once
-    (``seen[b] == stamp``, a stamp unique to the segment among the calls sharing ``seen``), and
-    only those whose box (footprint box, z <= roof) meets the segment's get the exact test
-    (:func:`seg_building`). The cells: along the segment's major axis (the larger of |dx|, |dy|),
-    cell by cell, the minor-axis range the line spans over that cell's slab (slope at most 1, so
-    rounding moves it by far less than the margin ``tol`` it is widened by), clamped to the
-    segment's box. Every point of the segment lies in a visited cell by the cell formula
+    Per segment, only the buildings listed in the grid cells it passes through are visited, each
+    once (``seen[b] == k``: the stamp k must be unique to the segment among the calls sharing
+    ``seen``), and only those whose box (footprint box, z <= roof) meets the segment's get the
+    exact test (:func:`seg_building`). The cells: along the segment's major axis (the larger of
+    |dx|, |dy|), cell by cell, the minor-axis range the line spans over that cell's slab (slope at
+    most 1, so rounding moves it by far less than the margin ``tol`` it is widened by), clamped to
+    the segment's box. Every point of the segment lies in a visited cell by the cell formula
     (:func:`grid_cell`) that listed each building in every cell its box touches, so no building the
     segment meets is skipped. The fractions inside are summed in building order (kept sorted in the
     scratch ``hid``, ``hfr``), so the sum is the same bits whatever the grid (the reference sums in
     that order too). The grid and building arrays come one by one (``bgrid_frame``, ``bgrid_n``,
     ``bgrid_start``, ``bgrid_ids``, ``bgrid_top``, ``bldg_box``, ``bldg_edges``, ``bldg_start`` of the
-    CompiledScenario), not as the struct: a call then moves no reference counts of the struct's
-    other arrays. Cheap rejections before a building's exact test: the segment above the highest
-    roof (``bgrid_frame[6]``) or above every roof of a cell (``bgrid_top``), the boxes apart
+    CompiledScenario), not as the struct. Cheap rejections before a building's exact test: the
+    segment off the buildings' union box or above the highest roof (``bgrid_frame``; most
+    intervals of a path over a city), above every roof of a cell (``bgrid_top``), the boxes apart
     (:func:`boxes_apart`), the footprint's box on one side of the segment's line.
 
-    The cell loop is written out here, not as a function per cell: an inlined call that takes
-    arrays still moves their reference counts (atomic increments and decrements), and a segment
-    visits about ten cells (issue 28: a call per cell made the city's building stage 4x slower)."""
-    x1 = x0 + dx
-    y1 = y0 + dy
-    xlo = min(x0, x1)
-    xhi = max(x0, x1)
-    ylo = min(y0, y1)
-    yhi = max(y0, y1)
-    zlo = min(z0, z0 + dz)
-    if boxes_apart(xlo, xhi, ylo, yhi, zlo, fr[0], fr[1], fr[2], fr[3], fr[6]):
-        return False, 0.0  # off the buildings' union box, or above the highest roof
-    # beyond side, far above the rounding of the products below, the footprint's box is wholly on
-    # one side of the segment's line: a diagonal segment's box overlaps many buildings its line misses
-    side = 1e-9 * (abs(dx) + abs(dy)) * (1.0 + abs(x0) + abs(y0) + abs(dx) + abs(dy) + fr[7])
+    A run of segments per call, and the cell loop written out here rather than as a function per
+    cell: an inlined call that takes arrays still moves their reference counts (atomic increments
+    and decrements, about 50 ns per call for these arrays; issue 28: a call per cell made the city's
+    building stage 4x slower, a call per interval 1.4x)."""
+    fx0, fx1, fy0, fy1, ftop = fr[0], fr[1], fr[2], fr[3], fr[6]
     nx = gn[0]
     ny = gn[1]
-    xmajor = abs(dx) >= abs(dy)
-    if xmajor:
-        u0, du, ulo, uhi, fu, su, nu = x0, dx, xlo, xhi, fr[0], fr[4], nx
-        v0, dv, vlo, vhi, fv, sv, nv = y0, dy, ylo, yhi, fr[2], fr[5], ny
-    else:
-        u0, du, ulo, uhi, fu, su, nu = y0, dy, ylo, yhi, fr[2], fr[5], ny
-        v0, dv, vlo, vhi, fv, sv, nv = x0, dx, xlo, xhi, fr[0], fr[4], nx
-    m0 = grid_cell(ulo, fu, su, nu)
-    m1 = grid_cell(uhi, fu, su, nu)
-    slope = dv / du if m1 > m0 else 0.0  # |slope| <= 1; m1 > m0 implies du != 0
-    tol = 1e-7 / sv + 1e-12 * (abs(u0) + abs(du) + abs(v0) + abs(dv))
-    nh = 0
-    for m in range(m0, m1 + 1):
-        if m0 == m1:
-            a = vlo
-            b = vhi
+    bad = False
+    dsum = 0.0
+    for k in range(k0, k1):
+        x0 = A[k, 0]
+        y0 = A[k, 1]
+        z0 = A[k, 2]
+        dx = B[k, 0] - x0
+        dy = B[k, 1] - y0
+        dz = B[k, 2] - z0
+        x1 = x0 + dx
+        y1 = y0 + dy
+        xlo = min(x0, x1)
+        xhi = max(x0, x1)
+        ylo = min(y0, y1)
+        yhi = max(y0, y1)
+        zlo = min(z0, z0 + dz)
+        if boxes_apart(xlo, xhi, ylo, yhi, zlo, fx0, fx1, fy0, fy1, ftop):
+            continue
+        # beyond side, far above the rounding of the products below, the footprint's box is wholly
+        # on one side of the segment's line: a diagonal segment's box overlaps many buildings its
+        # line misses
+        side = 1e-9 * (abs(dx) + abs(dy)) * (1.0 + abs(x0) + abs(y0) + abs(dx) + abs(dy) + fr[7])
+        xmajor = abs(dx) >= abs(dy)
+        if xmajor:
+            u0, du, ulo, uhi, fu, su, nu = x0, dx, xlo, xhi, fx0, fr[4], nx
+            v0, dv, vlo, vhi, fv, sv, nv = y0, dy, ylo, yhi, fy0, fr[5], ny
         else:
-            ua = ulo if m == m0 else max(ulo, fu + m / su)
-            ub = uhi if m == m1 else min(uhi, fu + (m + 1) / su)
-            va = v0 + (ua - u0) * slope
-            vb = v0 + (ub - u0) * slope
-            a = max(min(va, vb) - tol, vlo)
-            b = min(max(va, vb) + tol, vhi)
-        n0 = grid_cell(a, fv, sv, nv)
-        n1 = grid_cell(b, fv, sv, nv)
-        for n in range(n0, n1 + 1):
-            c = n * nx + m if xmajor else m * nx + n
-            if zlo > gtop[c]:  # above every roof of the cell
-                continue
-            for r in range(gstart[c], gstart[c + 1]):
-                bi = gids[r]
-                if seen[bi] == stamp:
+            u0, du, ulo, uhi, fu, su, nu = y0, dy, ylo, yhi, fy0, fr[5], ny
+            v0, dv, vlo, vhi, fv, sv, nv = x0, dx, xlo, xhi, fx0, fr[4], nx
+        m0 = grid_cell(ulo, fu, su, nu)
+        m1 = grid_cell(uhi, fu, su, nu)
+        slope = dv / du if m1 > m0 else 0.0  # |slope| <= 1; m1 > m0 implies du != 0
+        tol = 1e-7 / sv + 1e-12 * (abs(u0) + abs(du) + abs(v0) + abs(dv))
+        nh = 0
+        for m in range(m0, m1 + 1):
+            if m0 == m1:
+                a = vlo
+                b = vhi
+            else:
+                ua = ulo if m == m0 else max(ulo, fu + m / su)
+                ub = uhi if m == m1 else min(uhi, fu + (m + 1) / su)
+                va = v0 + (ua - u0) * slope
+                vb = v0 + (ub - u0) * slope
+                a = max(min(va, vb) - tol, vlo)
+                b = min(max(va, vb) + tol, vhi)
+            n0 = grid_cell(a, fv, sv, nv)
+            n1 = grid_cell(b, fv, sv, nv)
+            for n in range(n0, n1 + 1):
+                c = n * nx + m if xmajor else m * nx + n
+                if zlo > gtop[c]:  # above every roof of the cell
                     continue
-                seen[bi] = stamp
-                if boxes_apart(xlo, xhi, ylo, yhi, zlo, box[bi, 0], box[bi, 1], box[bi, 2], box[bi, 3], box[bi, 4]):
-                    continue
-                s0 = dx * (box[bi, 2] - y0) - dy * (box[bi, 0] - x0)
-                s1 = dx * (box[bi, 2] - y0) - dy * (box[bi, 1] - x0)
-                s2 = dx * (box[bi, 3] - y0) - dy * (box[bi, 0] - x0)
-                s3 = dx * (box[bi, 3] - y0) - dy * (box[bi, 1] - x0)
-                if ((s0 > side) & (s1 > side) & (s2 > side) & (s3 > side)) | (
-                    (s0 < -side) & (s1 < -side) & (s2 < -side) & (s3 < -side)
-                ):
-                    continue
-                h, f = seg_building(x0, y0, z0, dx, dy, dz, box[bi, 4], edges, estart[bi], estart[bi + 1], ts)
-                if h:
-                    k = nh  # insertion by building id: hits are rare, a few per segment at most
-                    while k > 0 and hid[k - 1] > bi:
-                        hid[k] = hid[k - 1]
-                        hfr[k] = hfr[k - 1]
-                        k -= 1
-                    hid[k] = bi
-                    hfr[k] = f
-                    nh += 1
-    if nh == 0:
-        return False, 0.0
-    frac = 0.0
-    for k in range(nh):
-        frac += hfr[k]
-    return True, frac * math.sqrt(dx * dx + dy * dy + dz * dz)
+                for r in range(gstart[c], gstart[c + 1]):
+                    bi = gids[r]
+                    if seen[bi] == k:
+                        continue
+                    seen[bi] = k
+                    if boxes_apart(xlo, xhi, ylo, yhi, zlo, box[bi, 0], box[bi, 1], box[bi, 2], box[bi, 3], box[bi, 4]):
+                        continue
+                    s0 = dx * (box[bi, 2] - y0) - dy * (box[bi, 0] - x0)
+                    s1 = dx * (box[bi, 2] - y0) - dy * (box[bi, 1] - x0)
+                    s2 = dx * (box[bi, 3] - y0) - dy * (box[bi, 0] - x0)
+                    s3 = dx * (box[bi, 3] - y0) - dy * (box[bi, 1] - x0)
+                    if ((s0 > side) & (s1 > side) & (s2 > side) & (s3 > side)) | (
+                        (s0 < -side) & (s1 < -side) & (s2 < -side) & (s3 < -side)
+                    ):
+                        continue
+                    h, f = seg_building(x0, y0, z0, dx, dy, dz, box[bi, 4], edges, estart[bi], estart[bi + 1], ts)
+                    if h:
+                        q = nh  # insertion by building id: hits are rare, a few per segment at most
+                        while q > 0 and hid[q - 1] > bi:
+                            hid[q] = hid[q - 1]
+                            hfr[q] = hfr[q - 1]
+                            q -= 1
+                        hid[q] = bi
+                        hfr[q] = f
+                        nh += 1
+        if nh:
+            frac = 0.0
+            for q in range(nh):
+                frac += hfr[q]
+            bad = True
+            dsum += frac * math.sqrt(dx * dx + dy * dy + dz * dz)
+    return bad, dsum
 
 
 @njit(cache=True, inline="always")
@@ -1006,35 +1017,15 @@ def building_terms(
     seen: np.ndarray,
 ) -> tuple[bool, float]:
     """The buildings along one path's samples Su (n, 3): (violated, depth = summed length inside the
-    prisms over the intervals / their number), by :func:`seg_buildings` on every interval whose box
-    meets the buildings' union box below the highest roof (tested here first, on scalars read once:
-    most intervals of a path over a city miss it, and a call moves the reference counts of the
-    arrays it takes); ``ts`` (at least ``cs.bldg_max_edges + 2``), ``hid``, ``hfr``, ``seen``
-    (n_bldg,): scratch (``seen`` is reset here: interval k stamps k)."""
+    prisms over the intervals / their number), by :func:`seg_buildings` on all intervals in one
+    call; ``ts`` (at least ``cs.bldg_max_edges + 2``), ``hid``, ``hfr``, ``seen`` (n_bldg,): scratch
+    (``seen`` is reset here: interval k stamps k)."""
     nseg = Su.shape[0] - 1
     seen[:] = -1
-    fr, gn, gstart, gids, gtop = cs.bgrid_frame, cs.bgrid_n, cs.bgrid_start, cs.bgrid_ids, cs.bgrid_top
-    box, edges, estart = cs.bldg_box, cs.bldg_edges, cs.bldg_start
-    fx0, fx1, fy0, fy1, ftop = fr[0], fr[1], fr[2], fr[3], fr[6]
-    bad = False
-    dsum = 0.0
-    for k in range(nseg):
-        x0 = Su[k, 0]
-        y0 = Su[k, 1]
-        z0 = Su[k, 2]
-        dx = Su[k + 1, 0] - x0
-        dy = Su[k + 1, 1] - y0
-        dz = Su[k + 1, 2] - z0
-        x1 = x0 + dx
-        y1 = y0 + dy
-        if boxes_apart(min(x0, x1), max(x0, x1), min(y0, y1), max(y0, y1), min(z0, z0 + dz), fx0, fx1, fy0, fy1, ftop):
-            continue
-        h, length = seg_buildings(
-            x0, y0, z0, dx, dy, dz, fr, gn, gstart, gids, gtop, box, edges, estart, ts, hid, hfr, seen, k
-        )
-        if h:
-            bad = True
-            dsum += length
+    bad, dsum = seg_buildings(
+        Su[:-1], Su[1:], 0, nseg, cs.bgrid_frame, cs.bgrid_n, cs.bgrid_start, cs.bgrid_ids, cs.bgrid_top,
+        cs.bldg_box, cs.bldg_edges, cs.bldg_start, ts, hid, hfr, seen,
+    )  # fmt: skip
     return bad, dsum / nseg
 
 
@@ -1587,8 +1578,8 @@ def world_segments(
         flags[i, NOFLY] = seg_noflys(x0, y0, z0, dx, dy, dz, xlo, xhi, ylo, yhi, zlo, cs.nofly)[0]
         if nb:
             flags[i, BUILDING] = seg_buildings(
-                x0, y0, z0, dx, dy, dz, cs.bgrid_frame, cs.bgrid_n, cs.bgrid_start, cs.bgrid_ids, cs.bgrid_top,
-                cs.bldg_box, cs.bldg_edges, cs.bldg_start, ts, hid, hfr, seen, i,
+                A, B, i, i + 1, cs.bgrid_frame, cs.bgrid_n, cs.bgrid_start, cs.bgrid_ids, cs.bgrid_top,
+                cs.bldg_box, cs.bldg_edges, cs.bldg_start, ts, hid, hfr, seen,
             )[0]  # fmt: skip
         flags[i, OUT_OF_MAP] = (
             box_out(x0, y0, z0, cs.check_box) > 0.0 or box_out(B[i, 0], B[i, 1], B[i, 2], cs.check_box) > 0.0
