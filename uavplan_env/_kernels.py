@@ -38,20 +38,22 @@ SIMD (issue 28): the loops that hold most of a path's arithmetic are written wit
 branches so that LLVM runs them 4 doubles at a time (AVX2): the dense spline and its chords, the
 peaks' ``exp(-e)`` over the samples the bound table does not clear (:func:`exp_neg`,
 :func:`sample_terms`), and each radar and no-fly zone over all intervals of a path
-(:func:`radar_zone`, :func:`nofly_zone`, their prefilters as masks, :func:`zone_near`), and a
-path's length in 4 running sums (:func:`arc_length_samples`). Two rules make that happen. An
+(:func:`radar_zone`, :func:`nofly_zone`, their prefilters as masks, :func:`zone_near`). Two
+dependency chains are cut short instead (:func:`arc_length_samples`; numba runs LLVM without its
+SLP vectoriser, so these stay scalar): a path's length is summed in 4 running sums, and its running
+length advances by one group of 4 chords per dependent addition. Two rules make SIMD happen. An
 array index that numba cannot prove non-negative (a loop from a start read from memory) gets a
 wraparound select per access, which turns vector loads and stores into scalar gathers: such loops
 index by ``np.uint64`` (the dense spline's loop ran 4.7x slower without it). And data-dependent
 branches that random paths mispredict are replaced by selects and by writes at a running count
 (each sample's chord, the steep intervals of the climb test). Other sums keep the reference's
-order, so the changes of rounding are ``exp_neg``'s and the length's.
+order, so the changes of rounding are ``exp_neg``'s, the length's and the running length's.
 
 The approximations: a Gaussian peak whose exponent exceeds ``PEAK_CUTOFF`` (= 36) is skipped,
 changing the terrain height by less than ``h * exp(-36)`` (about 2.3e-14 for h = 100, one ulp of
 100); ``exp_neg`` is within 1 ulp of the exact ``exp(-e)`` (as libm's ``exp`` is, not always on
 the same side: tests/test_kernel_math.py), so heights may differ from the reference by a few ulps
-and the length by a few ulps, moving the samples by about 1e-14 of the map
+and the length and the running length by a few ulps, moving the samples by about 1e-14 of the map
 (tests/test_cost_pinned.py states the tolerance of the totals; verdicts are held exactly).
 """
 
@@ -660,8 +662,9 @@ def arc_length_samples(Cu: np.ndarray, first: np.ndarray, spans: np.ndarray, wor
         ey = dys[i] - dys[i - 1]
         ez = dzs[i] - dzs[i - 1]
         cum[i] = math.sqrt(ex * ex + ey * ey + ez * ez)
-    # ... the length in 4 running sums (vectorises; it differs from the one running sum in the
-    # last bits only, and the last sample is clamped to the polyline's end either way) ...
+    # ... the length in 4 running sums (4 independent chains of additions instead of one; it
+    # differs from the one running sum in the last bits only, and the last sample is clamped to
+    # the polyline's end either way) ...
     a0 = 0.0
     a1 = 0.0
     a2 = 0.0
@@ -680,22 +683,48 @@ def arc_length_samples(Cu: np.ndarray, first: np.ndarray, spans: np.ndarray, wor
     # ... then the running sum of the chords, and each sample j on the chord where the running sum
     # first exceeds its arc length s_j = Ld j / (n - 1) (numpy.searchsorted's side="right" less
     # one, as the reference; the last chord takes the rest), without a branch per chord: chord i
-    # writes its index at the first sample not below the running sum before it, cnt_{i-1} (a
-    # chord holding no sample is overwritten by the next), and a running maximum gives the samples
-    # after the first of a chord their chord. cnt_i = #{j : j <= c_i (n - 1) / Ld}; where
-    # s_j = c_i up to rounding a sample may fall on the neighbouring chord at its end (fraction 1
-    # or 0: the same point to rounding). The branchy merge it replaces (a loop over the chords
-    # with a rarely taken, badly predicted emission) was 2.9 us per path, this 2.0.
+    # writes its index at the first sample whose arc length exceeds the running sum before it,
+    # cpre_i (slot floor(cpre_i (n - 1) / Ld) + 1, at most n; a chord holding no sample is
+    # overwritten by the next), and a running maximum from chord 1 gives every sample the last
+    # chord written at or before it. Where s_j = cpre_i up to rounding a sample may fall on the
+    # neighbouring chord at its end (fraction 1 or 0: the same point to rounding). The branchy
+    # merge it replaces (a loop over the chords with a rarely taken, badly predicted emission) was
+    # 2.9 us per path, this 2.0. The running sum advances by groups of 4 chords,
+    # c_{4g+4} = c_{4g} + ((x1 + x2) + (x3 + x4)), with the sums inside a group off that chain
+    # (c + x1, c + (x1 + x2), then + x3): one dependent addition per 4 chords instead of one per
+    # chord (the chain of 792 additions, 3 cycles each, bound the stage); it differs from the one
+    # running sum in the last bits only.
     inv = (n - 1) / Ld if Ld > 0.0 else 0.0
     for j in range(n + 1):
         chord[j] = 0
     c = 0.0
-    prev = np.uint64(0)
-    for i in range(1, M):
+    G = (M - 1) // 4
+    for g in range(G):
+        i0 = 4 * g + 1
+        q0 = np.uint64(i0)
+        q1 = q0 + np.uint64(1)
+        q2 = q0 + np.uint64(2)
+        q3 = q0 + np.uint64(3)
+        x1 = cum[q0]
+        x2 = cum[q1]
+        x3 = cum[q2]
+        x12 = x1 + x2
+        c1 = c + x1
+        c2 = c + x12
+        c3 = c2 + x3
+        cpre[q0] = c
+        cpre[q1] = c1
+        cpre[q2] = c2
+        cpre[q3] = c3
+        chord[np.uint64(min(int(c * inv) + 1, n))] = i0
+        chord[np.uint64(min(int(c1 * inv) + 1, n))] = i0 + 1
+        chord[np.uint64(min(int(c2 * inv) + 1, n))] = i0 + 2
+        chord[np.uint64(min(int(c3 * inv) + 1, n))] = i0 + 3
+        c = c + (x12 + (x3 + cum[q3]))
+    for i in range(4 * G + 1, M):  # the chords after the last group of 4, one by one
         cpre[i] = c
+        chord[np.uint64(min(int(c * inv) + 1, n))] = i
         c = c + cum[i]
-        chord[prev] = i
-        prev = np.uint64(min(int(c * inv) + 1, n))
     top = 1
     for j in range(n):
         top = max(top, chord[j])
