@@ -38,7 +38,7 @@ SIMD (issue 28): the loops that hold most of a path's arithmetic are written wit
 branches so that LLVM runs them 4 doubles at a time (AVX2): the dense spline and its chords, the
 peaks' ``exp(-e)`` over the samples the bound table does not clear (:func:`exp_neg`,
 :func:`sample_terms`), and each radar and no-fly zone over all intervals of a path
-(:func:`radar_zone`, :func:`nofly_zone`, their prefilters as masks, :func:`zone_near`). Two
+(:func:`radar_zones`, :func:`nofly_zones`, their prefilters as masks, :func:`zone_near`). Two
 dependency chains are cut short instead (:func:`arc_length_samples`; numba runs LLVM without its
 SLP vectoriser, so these stay scalar): a path's length is summed in 4 running sums, and its running
 length advances by one group of 4 chords per dependent addition. Two rules make SIMD happen. An
@@ -812,7 +812,7 @@ def sample_terms(
 #: the indices of the intervals steeper than the climb limit (n - 1,) int64; then those of
 #: :func:`turn_terms` (which reads the offsets): each turn's clamped cosine (n - 1,) and the indices
 #: of the turns sharper than the limit (n - 1,) int64; and what every no-fly zone's test of an
-#: interval shares (:func:`nofly_zone`): its squared horizontal length and the fraction at which it
+#: interval shares (:func:`nofly_zones`): its squared horizontal length and the fraction at which it
 #: crosses the ground plane z = 0, each (n - 1,).
 SegWork = tuple[
     np.ndarray,
@@ -872,88 +872,88 @@ def zone_near(
 
 
 @njit(cache=True, inline="always")
-def n_near(nseg: int, sw: SegWork, cx: float, cy: float, R: float, top: float) -> int:
-    """How many intervals of a path (``sw``, :func:`segment_terms`) have a box that meets the
-    zone's (:func:`zone_near`): a count without a branch (vectorises), so that a zone no interval
-    comes near is skipped whole (the exact loop would add 0.0 to every sum). On random paths 10-75 %
-    of the paths come near no box of a given zone of paper-single."""
-    x0s, y0s, z0s, exs, eys, ezs = sw[0], sw[1], sw[2], sw[3], sw[4], sw[5]
-    m = 0
-    for k in range(nseg):
-        m += zone_near(x0s[k], y0s[k], z0s[k], exs[k], eys[k], ezs[k], cx, cy, R, top)
-    return m
-
-
-@njit(cache=True, inline="always")
-def radar_zone(q: int, radars: np.ndarray, nseg: int, sw: SegWork) -> bool:
-    """Radar ``q`` against every interval of a path (``sw`` holds them, :func:`segment_terms`): adds
+def radar_zones(radars: np.ndarray, nseg: int, sw: SegWork) -> bool:
+    """Every radar against every interval of a path (``sw`` holds them, :func:`segment_terms`): adds
     each interval's depth ``R - closest distance`` to its radar sum (0.0 where it stays outside);
-    True when any interval enters the sphere. :func:`seg_radars`'s tests, box prefilter included,
-    as masks instead of branches (so the loop runs 4 intervals at a time): the same bits."""
+    True when any interval enters a sphere. :func:`seg_radars`'s tests, box prefilter included,
+    as masks instead of branches (so the loop runs 4 intervals at a time): the same bits. A radar
+    that no interval's box comes near (:func:`zone_near`, counted without a branch first) is
+    skipped whole (its loop would add 0.0 to every sum). One call per path with the zones' loop
+    inside: an inlined call that takes arrays increments and decrements their reference counts
+    (atomics), which a call per zone paid on all of ``sw``'s."""
     x0s, y0s, z0s, exs, eys, ezs, dds, rsum = sw[:8]
-    cx = radars[q, 0]
-    cy = radars[q, 1]
-    R = radars[q, 2]
     hit_any = False
-    if n_near(nseg, sw, cx, cy, R, R) == 0:
-        return hit_any
-    for k in range(nseg):
-        x0 = x0s[k]
-        y0 = y0s[k]
-        z0 = z0s[k]
-        dx = exs[k]
-        dy = eys[k]
-        dz = ezs[k]
-        near = zone_near(x0, y0, z0, dx, dy, dz, cx, cy, R, R)
-        d2 = seg_d2(cx - x0, cy - y0, -z0, dx, dy, dz, dds[k])
-        hit = near & (d2 < R * R)
-        rsum[k] += R - math.sqrt(d2) if hit else 0.0
-        hit_any |= hit
+    for q in range(radars.shape[0]):
+        cx = radars[q, 0]
+        cy = radars[q, 1]
+        R = radars[q, 2]
+        m = 0
+        for k in range(nseg):
+            m += zone_near(x0s[k], y0s[k], z0s[k], exs[k], eys[k], ezs[k], cx, cy, R, R)
+        if m == 0:
+            continue
+        for k in range(nseg):
+            x0 = x0s[k]
+            y0 = y0s[k]
+            z0 = z0s[k]
+            dx = exs[k]
+            dy = eys[k]
+            dz = ezs[k]
+            near = zone_near(x0, y0, z0, dx, dy, dz, cx, cy, R, R)
+            d2 = seg_d2(cx - x0, cy - y0, -z0, dx, dy, dz, dds[k])
+            hit = near & (d2 < R * R)
+            rsum[k] += R - math.sqrt(d2) if hit else 0.0
+            hit_any |= hit
     return hit_any
 
 
 @njit(cache=True, inline="always")
-def nofly_zone(q: int, nofly: np.ndarray, nseg: int, sw: SegWork) -> bool:
-    """No-fly zone ``q`` against every interval of a path: :func:`seg_noflys`'s tests (box
+def nofly_zones(nofly: np.ndarray, nseg: int, sw: SegWork) -> bool:
+    """Every no-fly zone against every interval of a path: :func:`seg_noflys`'s tests (box
     prefilter, clipping to the height slab, closest horizontal approach) as masks, adding each
-    interval's depth to its no-fly sum; True when any interval enters the cylinder. The same bits."""
+    interval's depth to its no-fly sum; True when any interval enters a cylinder. The same bits;
+    a zone no interval comes near is skipped whole, as in :func:`radar_zones`."""
     x0s, y0s, z0s, exs, eys, ezs = sw[:6]
     nsum = sw[8]
     hhs, tas = sw[12], sw[13]
-    cx = nofly[q, 0]
-    cy = nofly[q, 1]
-    R = nofly[q, 2]
-    H = nofly[q, 3]
     hit_any = False
-    if n_near(nseg, sw, cx, cy, R, H) == 0:
-        return hit_any
-    for k in range(nseg):
-        x0 = x0s[k]
-        y0 = y0s[k]
-        z0 = z0s[k]
-        dx = exs[k]
-        dy = eys[k]
-        dz = ezs[k]
-        near = zone_near(x0, y0, z0, dx, dy, dz, cx, cy, R, H)
-        flat = dz == 0.0
-        dzs = 1.0 if flat else dz
-        ta = tas[k]
-        tb = (H - z0) / dzs
-        lo = 0.0 if flat else max(0.0, min(ta, tb))
-        hi = 1.0 if flat else min(1.0, max(ta, tb))
-        slab = ((z0 >= 0.0) & (z0 <= H)) if flat else (lo <= hi)
-        wx = cx - x0
-        wy = cy - y0
-        hh = hhs[k]
-        t = (wx * dx + wy * dy) / (hh if hh > 0.0 else 1.0)
-        t = t if hh > 0.0 else 0.0
-        t = min(max(t, lo), hi)
-        qx = wx - t * dx
-        qy = wy - t * dy
-        d2 = qx * qx + qy * qy
-        hit = near & slab & (d2 < R * R)
-        nsum[k] += R - math.sqrt(d2) if hit else 0.0
-        hit_any |= hit
+    for q in range(nofly.shape[0]):
+        cx = nofly[q, 0]
+        cy = nofly[q, 1]
+        R = nofly[q, 2]
+        H = nofly[q, 3]
+        m = 0
+        for k in range(nseg):
+            m += zone_near(x0s[k], y0s[k], z0s[k], exs[k], eys[k], ezs[k], cx, cy, R, H)
+        if m == 0:
+            continue
+        for k in range(nseg):
+            x0 = x0s[k]
+            y0 = y0s[k]
+            z0 = z0s[k]
+            dx = exs[k]
+            dy = eys[k]
+            dz = ezs[k]
+            near = zone_near(x0, y0, z0, dx, dy, dz, cx, cy, R, H)
+            flat = dz == 0.0
+            dzs = 1.0 if flat else dz
+            ta = tas[k]
+            tb = (H - z0) / dzs
+            lo = 0.0 if flat else max(0.0, min(ta, tb))
+            hi = 1.0 if flat else min(1.0, max(ta, tb))
+            slab = ((z0 >= 0.0) & (z0 <= H)) if flat else (lo <= hi)
+            wx = cx - x0
+            wy = cy - y0
+            hh = hhs[k]
+            t = (wx * dx + wy * dy) / (hh if hh > 0.0 else 1.0)
+            t = t if hh > 0.0 else 0.0
+            t = min(max(t, lo), hi)
+            qx = wx - t * dx
+            qy = wy - t * dy
+            d2 = qx * qx + qy * qy
+            hit = near & slab & (d2 < R * R)
+            nsum[k] += R - math.sqrt(d2) if hit else 0.0
+            hit_any |= hit
     return hit_any
 
 
@@ -967,7 +967,7 @@ def segment_terms(
     the interval lengths into seg_u (n-1,). ``sw``: :func:`seg_work` scratch.
 
     The intervals are first laid out as arrays (``sw``), then each zone is tested against all of
-    them in one branch-free loop (:func:`radar_zone`, :func:`nofly_zone`); every interval's depths
+    them in one branch-free loop (:func:`radar_zones`, :func:`nofly_zones`); every interval's depths
     still add up over the zones in their order, and the path's over the intervals in theirs, as
     interval by interval (:func:`seg_radars`, :func:`seg_noflys`): the same bits."""
     radars = cs.radars
@@ -1022,12 +1022,8 @@ def segment_terms(
         k = steep[i]
         dz = ezs[k]
         csum += max(math.atan2(abs(dz), math.sqrt(exs[k] * exs[k] + eys[k] * eys[k])) - climb_max, 0.0)
-    rbad = False
-    for q in range(radars.shape[0]):
-        rbad |= radar_zone(q, radars, nseg, sw)
-    nbad = False
-    for q in range(nofly.shape[0]):
-        nbad |= nofly_zone(q, nofly, nseg, sw)
+    rbad = radar_zones(radars, nseg, sw)
+    nbad = nofly_zones(nofly, nseg, sw)
     rsum = 0.0
     nsum = 0.0
     for k in range(nseg):
