@@ -39,6 +39,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 from scipy.interpolate import BSpline
@@ -115,20 +116,23 @@ def interleaved(fn_this, fn_that, n_items: int, rounds: int = 15) -> tuple[float
     return n_items / min(this), n_items / min(that)
 
 
-def city_on_dem(n_buildings: int = 300, cell: float = 30.0, side: float = 10_000.0) -> ue.Scenario:
+def city_on_dem(
+    n_buildings: int = 300, cell: float = 30.0, side: float = 10_000.0, package: ModuleType = ue
+) -> ue.Scenario:
     """A ``side`` x ``side`` metre scenario: the built-in Jacksboro ground (100 m cells) from its
     south-west corner, resampled bilinearly to ``cell`` metre cells, and a city of ``n_buildings``
     rectangular buildings (40-70 m by 30-50 m, 10-60 m tall) on a street grid around the centre;
-    one UAV crossing it diagonally 150 m above the ground (10 waypoints, 100 samples, as paper-single)."""
+    one UAV crossing it diagonally 150 m above the ground (10 waypoints, 100 samples, as paper-single).
+    ``package``: the ``uavplan_env`` whose Scenario is built (another revision's, for ``--against``)."""
     from uavplan_env.scenario.geo import metric_penalty
     from uavplan_env.world.procedural import jacksboro_grid
 
     z = jacksboro_grid()
-    src = ue.HeightGrid(z, (0.0, 100.0 * (z.shape[1] - 1), 0.0, 100.0 * (z.shape[0] - 1)))
+    src = package.HeightGrid(z, (0.0, 100.0 * (z.shape[1] - 1), 0.0, 100.0 * (z.shape[0] - 1)))
     n = int(round(side / cell)) + 1
     g = np.linspace(0.0, side, n)
-    ground = ue.Terrain(grid=src).height(g[None, :], g[:, None])
-    grid = ue.HeightGrid(ground, (0.0, side, 0.0, side))
+    ground = package.Terrain(grid=src).height(g[None, :], g[:, None])
+    grid = package.HeightGrid(ground, (0.0, side, 0.0, side))
     rng = np.random.default_rng(24)
     k = int(np.ceil(np.sqrt(n_buildings)))
     pitch = 110.0
@@ -142,9 +146,9 @@ def city_on_dem(n_buildings: int = 300, cell: float = 30.0, side: float = 10_000
     top = float(ground.max()) + 400.0
     box = [[0.0, side], [0.0, side], [float(ground.min()) - 10.0, top]]
     const, slope = metric_penalty(box)
-    h = ue.Terrain(grid=grid).height
+    h = package.Terrain(grid=grid).height
     start, goal = np.array([200.0, 200.0]), np.array([side - 200.0, side - 200.0])
-    return ue.Scenario(
+    return package.Scenario(
         starts=[[*start, float(h(*start)) + 150.0]],
         goals=[[*goal, float(h(*goal)) + 150.0]],
         name=f"dem-city-{n_buildings}",
