@@ -808,12 +808,12 @@ def sample_terms(
 
 
 #: The work arrays of :func:`segment_terms` (:func:`seg_work`): the samples' x, y, z (n,) (each
-#: interval's start), each interval's offset dx, dy, dz, its squared length, and its summed radar and no-fly depths, each (n - 1,);
-#: the indices of the intervals steeper than the climb limit (n - 1,) int64; then those of
-#: :func:`turn_terms` (which reads the offsets): each turn's clamped cosine (n - 1,) and the indices
-#: of the turns sharper than the limit (n - 1,) int64; and what every no-fly zone's test of an
-#: interval shares (:func:`nofly_zones`): its squared horizontal length and the fraction at which it
-#: crosses the ground plane z = 0, each (n - 1,).
+#: interval's start); each interval's offset dx, dy, dz, its squared length, and its summed radar
+#: and no-fly depths, each (n - 1,); the indices of the intervals steeper than the climb limit
+#: (n - 1,) int64; then those of :func:`turn_terms` (which reads the offsets): each turn's clamped
+#: cosine (n - 1,) and the indices of the turns sharper than the limit (n - 1,) int64; and each
+#: interval's squared horizontal length (the climb test's, and every no-fly zone's) and the
+#: fraction at which it crosses the ground plane z = 0 (:func:`nofly_zones`), each (n - 1,).
 SegWork = tuple[
     np.ndarray,
     np.ndarray,
@@ -917,6 +917,10 @@ def nofly_zones(nofly: np.ndarray, nseg: int, sw: SegWork) -> bool:
     nsum = sw[8]
     hhs, tas = sw[12], sw[13]
     hit_any = False
+    if nofly.shape[0]:  # where each interval crosses z = 0: the same for every zone
+        for k in range(nseg):
+            dz = ezs[k]
+            tas[k] = (0.0 - z0s[k]) / (1.0 if dz == 0.0 else dz)
     for q in range(nofly.shape[0]):
         cx = nofly[q, 0]
         cy = nofly[q, 1]
@@ -974,7 +978,7 @@ def segment_terms(
     nofly = cs.nofly
     nseg = Su.shape[0] - 1
     x0s, y0s, z0s, exs, eys, ezs, dds, rs, ns, steep = sw[:10]
-    hhs, tas = sw[12], sw[13]
+    hhs = sw[12]
     for k in range(nseg + 1):  # the samples as three arrays: the strided loads once, ...
         x0s[k] = Su[k, 0]
         y0s[k] = Su[k, 1]
@@ -989,7 +993,6 @@ def segment_terms(
         eys[r] = dy
         ezs[r] = dz
         hhs[r] = dx * dx + dy * dy
-        tas[r] = (0.0 - z0s[r]) / (1.0 if dz == 0.0 else dz)
         dd = dx * dx + dy * dy + dz * dz
         dds[r] = dd
         seg_u[r] = math.sqrt(dd)
@@ -1021,7 +1024,7 @@ def segment_terms(
     for i in range(nsteep):
         k = steep[i]
         dz = ezs[k]
-        csum += max(math.atan2(abs(dz), math.sqrt(exs[k] * exs[k] + eys[k] * eys[k])) - climb_max, 0.0)
+        csum += max(math.atan2(abs(dz), math.sqrt(hhs[k])) - climb_max, 0.0)
     rbad = radar_zones(radars, nseg, sw)
     nbad = nofly_zones(nofly, nseg, sw)
     rsum = 0.0
