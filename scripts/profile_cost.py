@@ -16,9 +16,17 @@ best of ``--rounds`` rounds of about ``--seconds`` of process CPU time:
 * ``clock_positions`` + ``separation_terms`` (fleets of two or more UAVs);
 
 beside the whole kernel (``_kernels.raw_numba``), the ``PathCost`` call (control points, kernel,
-assembly of terms and verdicts) and ``PathCost.assemble`` alone. Microseconds per path.
+assembly of terms and verdicts) and ``PathCost.assemble`` alone (the compiled assembly of the numba
+backend, and the numpy assembly that defines it). Microseconds per path.
+
+``--assembly`` prints only ``PathCost.assemble``'s time per call instead, compiled against numpy on
+the same raw terms (the kernel's, of the random population), for paper-single and paper-three
+(``--assembly-scenarios``) at 64 and 1,024 fleets (``--assembly-pops``): process CPU time, one
+thread, the best of ``--rounds`` rounds of about ``--seconds`` each, the two alternating round by
+round, and their ratio.
 
     .venv/bin/python scripts/profile_cost.py [--scenario paper-single] [--pop 1024] [--rounds 5]
+    .venv/bin/python scripts/profile_cost.py --assembly [--rounds 7]
 """
 
 from __future__ import annotations
@@ -51,6 +59,47 @@ def cpu_us(fn: Callable[[], Any], rounds: int, seconds: float) -> float:
                 break
         best = min(best, dt / calls * 1e6)
     return best
+
+
+def cpu_once_us(fn: Callable[[], Any], seconds: float) -> float:
+    """Per-call process CPU time of ``fn`` over one round of about ``seconds``, microseconds."""
+    calls, t0 = 0, time.process_time()
+    while True:
+        fn()
+        calls += 1
+        dt = time.process_time() - t0
+        if dt >= seconds:
+            return dt / calls * 1e6
+
+
+def population(sc: Any, pop: int) -> np.ndarray:
+    """``pop`` random fleets' waypoints (the layout of ``scripts/bench_cost.py``: uniform decision
+    vectors of the free encoding, seed 0)."""
+    prob = ue.PlanningProblem(sc, encoding="free")
+    return prob.decode(np.random.default_rng(0).uniform(prob.lower, prob.upper, (pop, prob.dim)))
+
+
+def assembly_table(scenarios: list[str], pops: list[int], rounds: int, seconds: float) -> None:
+    """``PathCost.assemble`` per call, the compiled (numba backend) against the numpy assembly on
+    the same raw terms, alternating round by round; best round of each."""
+    print(f"{'scenario':<14} {'fleets':>6} {'UAVs':>4} {'numpy us':>9} {'compiled us':>11} {'ratio':>6}")
+    for name in scenarios:
+        sc = ue.load_scenario(name)
+        fast, ref = ue.PathCost(sc, backend="numba"), ue.PathCost(sc, backend="numpy")
+        for pop in pops:
+            raw, _ = K.raw_numba(fast.compiled, np.ascontiguousarray(fast.control_points(population(sc, pop))))
+            with np.errstate(all="ignore"):
+                calls = {"numpy": lambda: ref.assemble(raw), "compiled": lambda: fast.assemble(raw)}
+                for fn in calls.values():
+                    fn()  # loaded or compiled before the clock
+                best = dict.fromkeys(calls, float("inf"))
+                for _ in range(rounds):
+                    for k, fn in calls.items():
+                        best[k] = min(best[k], cpu_once_us(fn, seconds))
+            print(
+                f"{name:<14} {pop:>6} {sc.n_uav:>4} {best['numpy']:>9.1f} {best['compiled']:>11.1f} "
+                f"{best['numpy'] / best['compiled']:>5.2f}x"
+            )
 
 
 @njit(cache=False)
@@ -117,25 +166,34 @@ def main() -> None:
     ap.add_argument("--pop", type=int, default=1024)
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--seconds", type=float, default=0.3)
+    ap.add_argument("--assembly", action="store_true", help="only PathCost.assemble: compiled against numpy")
+    ap.add_argument("--assembly-scenarios", default="paper-single,paper-three")
+    ap.add_argument("--assembly-pops", default="64,1024")
     a = ap.parse_args()
     numba.set_num_threads(1)
-    print(
-        f"{a.scenario}, pop {a.pop}, one thread; load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())}"
-    )
+    load = lambda: " ".join(f"{v:.2f}" for v in os.getloadavg())  # noqa: E731
+    if a.assembly:
+        print(f"PathCost.assemble per call, one thread, best of {a.rounds} alternating rounds; load before: {load()}")
+        assembly_table(
+            a.assembly_scenarios.split(","), [int(p) for p in a.assembly_pops.split(",")], a.rounds, a.seconds
+        )
+        print(f"load average after: {load()}")
+        return
+    print(f"{a.scenario}, pop {a.pop}, one thread; load average before: {load()}")
     if a.scenario == "dem-city":  # the issue-24 city of scripts/bench_cost.py (--only buildings)
         from bench_cost import city_on_dem
 
         sc = city_on_dem()
     else:
         sc = ue.load_scenario(a.scenario)
-    prob = ue.PlanningProblem(sc, encoding="free")
-    W = prob.decode(np.random.default_rng(0).uniform(prob.lower, prob.upper, (a.pop, prob.dim)))
+    W = population(sc, a.pop)
     cost = ue.PathCost(sc)
     cs = cost.compiled
     C = np.ascontiguousarray(cost.control_points(W))
     for _ in range(2):  # the bound table is built after the first calls
         raw, S = K.raw_numba(cs, C)
     consts, pinv, bounds, frame, _ = K.kernel_tables(cs)
+    ref = ue.PathCost(sc, backend="numpy")  # the numpy assembly, for its row
     nob, nof = K.exact_tables(cs)[2:4]
     P, U = C.shape[:2]
     paths = P * U
@@ -157,13 +215,14 @@ def main() -> None:
         ("PathCost call", cpu_us(lambda: cost(W), a.rounds, a.seconds)),
         ("  control_points", cpu_us(lambda: cost.control_points(W), a.rounds, a.seconds)),
         ("  assemble", cpu_us(lambda: cost.assemble(raw), a.rounds, a.seconds)),
+        ("  assemble by numpy", cpu_us(lambda: ref.assemble(raw), a.rounds, a.seconds)),
     ]
     clear = np.mean([K.terrain_clear(x, y, z - cs.min_clearance, bounds, frame) for x, y, z in S.reshape(-1, 3)])
     print(f"{'stage':<34} {'us/path':>8}")
     for name, us in rows:
         print(f"{name:<34} {us / paths:8.2f}")
     print(f"samples proven clear by the bound table: {clear:.1%}")
-    print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    print(f"load average after: {load()}")
 
 
 if __name__ == "__main__":

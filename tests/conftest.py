@@ -5,7 +5,7 @@
   (:func:`uavplan_env.warmup.fill_cache`, two processes at once). On a fresh clone (an empty cache)
   each worker would otherwise compile every kernel at the same time, about 160 s of wall time each;
   the fill takes the longest part's time (about 85 s) and the workers then load the kernels. Its
-  time is on its own line (``compiling numba kernels ... done, 6 kernels in S s (2 processes)``):
+  time is on its own line (``compiling numba kernels ... done, 7 kernels in S s (2 processes)``):
   pytest's closing line counts from after it.
 * Tests that share something across a process boundary run in one worker, one after the other
   (an ``xdist_group``): those marked ``ray`` (each starts a local Ray cluster of 2 CPUs, which two

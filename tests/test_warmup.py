@@ -53,7 +53,7 @@ def test_nested_notices_report_once_and_a_silent_block_leaves_it_to_the_outer_on
 
 
 def test_after_warm_up_cost_world_and_planner_calls_compile_nothing():
-    from uavplan_env import _kernels
+    from uavplan_env import _assembly, _kernels
 
     sc = ue.load_scenario("paper-single")
     warm_up(sc)
@@ -74,6 +74,7 @@ def test_after_warm_up_cost_world_and_planner_calls_compile_nothing():
     assert log.kernels == []
     assert len(_kernels.fleet_serial.signatures) == 1  # a mask is the warmed type (was a read-only view)
     assert len(_kernels.world_segments.signatures) == 1  # one signature whatever the inputs' flags
+    assert len(_assembly.assemble_numba.signatures) == 1  # the compiled assembly of every call above
 
 
 def test_plan_cli_says_when_a_planner_finds_nothing(tmp_path, monkeypatch, capsys):
@@ -144,7 +145,7 @@ def test_fill_cache_from_an_empty_cache_leaves_warm_up_nothing_to_compile(tmp_pa
         else:
             os.environ["NUMBA_CACHE_DIR"] = before
     threaded = {"fleet_parallel"} if numba.get_num_threads() > 1 else set()  # compiled when numba has 2+ threads
-    assert {"fleet_serial", "world_segments", *threaded} <= set(log.kernels)
+    assert {"fleet_serial", "assemble_numba", "world_segments", *threaded} <= set(log.kernels)
     assert out.getvalue().startswith("compiling numba kernels") and "(2 processes)" in out.getvalue()
     code = (
         "from uavplan_env.warmup import compile_notice, warm_up\n"

@@ -135,8 +135,8 @@ def warm_up(
     scenario: Any = "paper-single", world: bool = True, file: IO[str] | None = None, enabled: bool = True
 ) -> CompileLog:
     """Compile (or load from the disk cache) every numba kernel signature the cost model uses
-    (``PathCost``: the serial and the multi-threaded fleet kernel, the terrain tables and the
-    terrain bound table) and, with ``world``, the World queries (``segment_ok``, ``segments_free``,
+    (``PathCost``: the serial and the multi-threaded fleet kernel, the terrain tables, the
+    terrain bound table and the compiled assembly of terms and verdicts) and, with ``world``, the World queries (``segment_ok``, ``segments_free``,
     ``points_free``: one kernel), on tiny inputs of ``scenario`` (a Scenario or built-in name).
     Once per process; a no-op without numba (``UAVPLAN_NO_NUMBA``). A compile is announced on
     ``file`` (None: nothing printed) by :func:`compile_notice`, whose log is returned."""
@@ -156,7 +156,10 @@ def _compile(scenario: Any, todo: set[str]) -> None:
     sc = load_scenario(scenario)
     cs = compile_scenario(sc)
     if "serial" in todo:
-        _kernels.raw_numba(cs, _straight_control_points(cs, sc.n_waypoints, 1))  # fleet_serial, terrain_tables
+        from uavplan_env.cost import PathCost
+
+        raw, _ = _kernels.raw_numba(cs, _straight_control_points(cs, sc.n_waypoints, 1))  # fleet_serial, terrain_tables
+        PathCost(sc, backend="numba").assemble(raw)  # the compiled assembly (uavplan_env._assembly)
         consts, pinv = _kernels.terrain_tables(cs)
         _kernels.terrain_bounds(cs, consts, pinv, 2)  # built mid-run otherwise (kernel_tables)
         _WARM.add("serial")
@@ -178,7 +181,8 @@ def _compile(scenario: Any, todo: set[str]) -> None:
 #: cache, one part at a time (``NUMBA_CACHE_DIR=$(mktemp -d) python -c "from uavplan_env.warmup import
 #: _fill_part; _fill_part(['serial'])"`` prints the kernels and seconds; 2026-12-21 00:00 UTC, load 1-2
 #: on the 2-core machine): the serial cost kernel with the terrain tables 62 s and the World's kernel
-#: 23 s; the threaded cost kernel 73 s.
+#: 23 s; the threaded cost kernel 73 s. The compiled assembly (uavplan_env._assembly, in the serial
+#: part since 21 December) adds 4.4 s (alone, 06:03 UTC, load 1.6).
 FILL_PARTS: tuple[tuple[str, ...], ...] = (("serial", "world"), ("parallel",))
 
 

@@ -227,6 +227,28 @@ def _reason_table() -> np.ndarray:
 _REASONS = _reason_table()
 _THREAT_IDX = [i for i, c in enumerate(PATH_CATEGORIES) if CATEGORY_TERM[c] == "threat"]
 _CURVE_IDX = [i for i, c in enumerate(PATH_CATEGORIES) if CATEGORY_TERM[c] == "curve"]
+# the compiled assembly (uavplan_env._assembly) adds each term's penalties in order, as numpy sums
+# fewer than 8 items; its reason codes index this table, whose extra last row is NON_FINITE
+assert len(_THREAT_IDX) < 8 and len(_CURVE_IDX) < 8 and len(CATEGORIES) == 8
+_IN_CURVE = np.array([CATEGORY_TERM[c] == "curve" for c in PATH_CATEGORIES])
+_REASONS_CODED = np.append(_REASONS, NON_FINITE)
+#: RawTerms' fields in the order the compiled assembly takes them: (name, dtype, shape kind), the
+#: kind 0: (pop, n_uav), 1: (pop, n_uav, len(PATH_CATEGORIES)), 2: (pop, n_uav, n_uav).
+_RAW_FIELDS = [
+    (name, np.dtype(np.bool_ if name in ("viol", "pair_viol") else np.float64), kind)
+    for name, kind in (
+        ("length", 0),
+        ("height", 0),
+        ("curve", 0),
+        ("viol", 1),
+        ("depth", 1),
+        ("pair_viol", 2),
+        ("pair_depth", 2),
+        ("max_climb", 0),
+        ("max_turn", 0),
+    )
+]
+_ASSEMBLY: Any = None  # uavplan_env._assembly once imported (numba: only when the numba backend assembles)
 
 
 def _nesting(x: Any) -> int:
@@ -457,7 +479,78 @@ class PathCost:
     def assemble(self, raw: RawTerms, samples: np.ndarray | None = None) -> CostResult:
         """The :class:`CostResult` of raw per-UAV quantities ``raw`` (from either backend):
         weights, penalties (``penalty_mode``), the L / L0 height factor, verdicts and reasons;
-        ``samples`` (pop, n_uav, n_samples, 3) or None is passed through."""
+        ``samples`` (pop, n_uav, n_samples, 3) or None is passed through.
+
+        The rules are the numpy code of :meth:`_assemble_numpy`. With the numba backend one
+        compiled pass computes the same bits instead (:mod:`uavplan_env._assembly`,
+        tests/test_assembly.py; its speed against numpy: ``scripts/profile_cost.py --assembly``,
+        docs/performance.md); raw arrays of other dtypes or shapes than :class:`RawTerms` names
+        take the numpy code."""
+        if self.backend == "numba":
+            args = self._assembly_args(raw)
+            if args is not None:
+                return self._assemble_numba(raw, args, samples)
+        return self._assemble_numpy(raw, samples)
+
+    def _assembly_args(self, raw: RawTerms) -> list[np.ndarray] | None:
+        """``raw``'s arrays as the compiled assembly takes them (C-contiguous, writable: one kernel
+        signature), or None when a field's dtype or shape is not RawTerms' (numpy's rules decide)."""
+        P_U = raw.length.shape
+        if len(P_U) != 2 or self._direct.shape != P_U[1:]:
+            return None
+        by_cat = (*P_U, len(PATH_CATEGORIES))
+        by_pair = (*P_U, P_U[1])
+        out = []
+        for name, dtype, kind in _RAW_FIELDS:
+            a = getattr(raw, name)
+            if not isinstance(a, np.ndarray) or a.dtype != dtype or a.shape != (P_U, by_cat, by_pair)[kind]:
+                return None
+            fl = a.flags
+            if not (fl.c_contiguous and fl.writeable):
+                a = np.array(a, order="C")  # a writable C copy of the same values
+            out.append(a)
+        return out
+
+    def _assemble_numba(self, raw: RawTerms, args: list[np.ndarray], samples: np.ndarray | None) -> CostResult:
+        """:meth:`_assemble_numpy`'s result by the compiled pass (:func:`uavplan_env._assembly.assemble_numba`)."""
+        global _ASSEMBLY
+        if _ASSEMBLY is None:
+            from uavplan_env import _assembly as _ASSEMBLY
+        sc = self.scenario
+        P, U = raw.length.shape
+        params = np.array([*self.weights, sc.penalty, sc.penalty_slope, sc.penalty_mode == "strict"], dtype=np.float64)
+        fu = np.empty((len(_ASSEMBLY.UAV_ROWS), P, U))
+        fp = np.empty((len(_ASSEMBLY.FLEET_ROWS), P))
+        flags = np.empty((P, U, len(CATEGORIES)), dtype=np.bool_)
+        per_feasible = np.empty((P, U), dtype=np.bool_)
+        feasible = np.empty(P, dtype=np.bool_)
+        codes = np.empty(P + P * U, dtype=np.int64)
+        _ASSEMBLY.assemble_numba(*args, self._direct, _IN_CURVE, params, fu, fp, flags, per_feasible, feasible, codes)
+        reasons = _REASONS_CODED[codes]  # fleets first, then the UAVs
+        height, curve, threat, collision, per_total, sep_depth, climb_deg, turn_deg = fu
+        path, t_height, t_curve, t_threat, t_collision, total, plain_curve, zero_threat, zero_collision = fp
+        depth = dict(zip(PATH_CATEGORIES, raw.depth.transpose(2, 0, 1), strict=True))  # raw.depth[..., i]
+        depth[CATEGORIES[SEPARATION]] = sep_depth
+        return CostResult(
+            total=total,
+            terms=dict(zip(TERMS, (path, t_height, t_curve, t_threat, t_collision), strict=True)),
+            feasible=feasible,
+            reason=reasons[:P],
+            per_uav_total=per_total,
+            per_uav_terms=dict(zip(TERMS, (raw.length, height, curve, threat, collision), strict=True)),
+            per_uav_feasible=per_feasible,
+            per_uav_reason=reasons[P:].reshape(P, U),
+            path_length=raw.length,
+            max_climb_deg=climb_deg,
+            max_turn_deg=turn_deg,
+            depth=depth,
+            samples=samples,
+            violated=dict(zip(CATEGORIES, flags.transpose(2, 0, 1), strict=True)),
+            plain_terms=dict(zip(TERMS, (path, t_height, plain_curve, zero_threat, zero_collision), strict=True)),
+        )
+
+    def _assemble_numpy(self, raw: RawTerms, samples: np.ndarray | None = None) -> CostResult:
+        """:meth:`assemble` by numpy: the definition of its rules."""
         sc = self.scenario
         w1, w2, w3 = self.weights
         strict = sc.penalty_mode == "strict"
