@@ -148,7 +148,7 @@ def row_sums(a: np.ndarray, rows: int, n: int, out: np.ndarray) -> None:
         out[r] = 0.0 + pairwise_sum(a, r, 0, n)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")  # x / 0 is inf or nan as in numpy, not an exception
 def assemble_numba(
     length: np.ndarray,
     height: np.ndarray,

@@ -526,7 +526,7 @@ class PathCost:
         feasible = np.empty(P, dtype=np.bool_)
         codes = np.empty(P + P * U, dtype=np.int64)
         _ASSEMBLY.assemble_numba(*args, self._direct, _IN_CURVE, params, fu, fp, flags, per_feasible, feasible, codes)
-        reasons = _REASONS_CODED[codes]  # fleets first, then the UAVs
+        reasons = _REASONS_CODED.take(codes)  # fleets first, then the UAVs (take: faster than [codes])
         height, curve, threat, collision, per_total, sep_depth, climb_deg, turn_deg = fu
         path, t_height, t_curve, t_threat, t_collision, total, plain_curve, zero_threat, zero_collision = fp
         depth = dict(zip(PATH_CATEGORIES, raw.depth.transpose(2, 0, 1), strict=True))  # raw.depth[..., i]
