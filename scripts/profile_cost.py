@@ -107,7 +107,7 @@ def _stages(C, cs, consts, pinv, bounds, frame, S, upto):  # noqa: ANN001, ANN20
     """The kernel's per-path stages in its order, stages 1..``upto`` only, every output summed
     (so that none is optimised away); the buildings as stage 4 (nothing without buildings, as in the
     kernel), fleets' clock and pairs as stage 6."""
-    work = K.arc_work(cs.dense_weights, S.shape[2])
+    w0r, w1r, w2r, w3r, dxs, dys, dzs, cum, cpre, chord, tj = K.arc_work(cs.dense_weights, S.shape[2])
     P, U, n = S.shape[0], S.shape[1], S.shape[2]
     seg = np.empty((U, n - 1))
     pos = np.empty((U, n, 3))
@@ -119,29 +119,37 @@ def _stages(C, cs, consts, pinv, bounds, frame, S, upto):  # noqa: ANN001, ANN20
     hx = np.empty(n + 3)
     hy = np.empty(n + 3)
     hz = np.empty(n + 3)
-    sw = K.seg_work(n)
+    x0s, y0s, z0s, exs, eys, ezs, dds, rs, ns, steep, cw, sharp, hhs, tas = K.seg_work(n)
     nb = cs.bldg_box.shape[0]
     ts = np.empty(cs.bldg_max_edges + 2)
     hid = np.empty(nb, dtype=np.int64)
     hfr = np.empty(nb)
     seen = np.empty(nb, dtype=np.int64)
+    first, spans, radars, nofly = cs.dense_first, cs.dense_spans, cs.radars, cs.nofly
+    box, min_clear, combine_max, use_grid, gz, gext = K.terrain_args(cs)
+    bfr, bgn, bstart, bids, btop, bbox, bedges, bestart = K.building_args(cs)
     acc = 0.0
     for p in range(P):
         for u in range(U):
             Su = S[p, u]
-            K.arc_length_samples(C[p, u], cs.dense_first, cs.dense_spans, work, Su)
+            K.arc_length_samples(C[p, u], first, spans, w0r, w1r, w2r, w3r, dxs, dys, dzs, cum, cpre, chord, tj, Su)
             if upto >= 2:
-                r = K.sample_terms(Su, cs, consts, pinv, bounds, frame, idx, hx, hy, hz)
+                r = K.sample_terms(
+                    Su, box, min_clear, combine_max, use_grid, gz, gext, consts, pinv, bounds, frame, idx, hx, hy, hz
+                )
                 acc += r[0] + r[1] + r[2] + r[3] + r[4]
             if upto >= 3:
-                q = K.segment_terms(Su, cs, seg[u], u, sw)
+                q = K.segment_terms(
+                    Su, radars, nofly, cs.tan_climb_max[u], cs.climb_max[u], cs.leg_eps, seg[u],
+                    x0s, y0s, z0s, exs, eys, ezs, dds, rs, ns, steep, hhs, tas,
+                )  # fmt: skip
                 L[u] = q[0]
                 acc += q[0] + q[1] + q[2] + q[3] + q[4] + q[5] + q[6] + q[7]
             if upto >= 4 and nb:
-                b = K.building_terms(Su, cs, ts, hid, hfr, seen)
+                b = K.building_terms(Su, bfr, bgn, bstart, bids, btop, bbox, bedges, bestart, ts, hid, hfr, seen)
                 acc += b[0] + b[1]
             if upto >= 5:
-                t = K.turn_terms(seg[u], cs, u, sw)
+                t = K.turn_terms(seg[u], cs.cos_theta_max[u], cs.theta_max[u], cs.leg_eps, exs, eys, ezs, cw, sharp)
                 acc += t[0] + t[1] + t[2] + t[3]
         if upto >= 6 and U > 1:
             K.clock_positions(S[p], L, seg, cs.synchronous, cs.speed_ratio, act, pos)

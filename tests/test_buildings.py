@@ -309,7 +309,7 @@ def test_building_stage_and_backends_agree(kernels: Any) -> None:
     hid, hfr = np.empty(len(sc.buildings), dtype=np.int64), np.empty(len(sc.buildings))
     seen = np.empty(len(sc.buildings), dtype=np.int64)
     for p in range(S.shape[0]):
-        got = kernels.building_terms(S[p, 0], cs, ts, hid, hfr, seen)
+        got = kernels.building_terms(S[p, 0], *kernels.building_args(cs), ts, hid, hfr, seen)
         assert got[0] == bad[p, 0]
         np.testing.assert_allclose(got[1], depth[p, 0], rtol=1e-10, atol=1e-12)
     assert 5 < bad.sum() < 58

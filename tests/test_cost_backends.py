@@ -95,11 +95,11 @@ def test_kernel_stages_match_the_reference_functions(name: str, kernels: Any) ->
 
     # arc_length_samples: control points -> samples
     S = cost.arc_length_samples(cs, C)
-    work = kernels.arc_work(cs.dense_weights, n)
+    work = kernels.arc_work(cs.dense_weights, n)  # its arrays, each passed on its own
     for p in range(P):
         for u in range(U):
             Su = np.empty((n, 3))
-            kernels.arc_length_samples(C[p, u], cs.dense_first, cs.dense_spans, work, Su)
+            kernels.arc_length_samples(C[p, u], cs.dense_first, cs.dense_spans, *work, Su)
             np.testing.assert_allclose(Su, S[p, u], rtol=0, atol=1e-9 * span)
 
     # the per-path stages, each on the reference's samples
@@ -119,19 +119,24 @@ def test_kernel_stages_match_the_reference_functions(name: str, kernels: Any) ->
     scratch_s = kernels.seg_work(n)
     for p in range(P):
         for u in range(U):
-            got = kernels.sample_terms(S[p, u], cs, consts, pinv, bounds, frame, *scratch_t)
+            got = kernels.sample_terms(S[p, u], *kernels.terrain_args(cs), consts, pinv, bounds, frame, *scratch_t)
             want = (height, *terrain, *box)
             for g, w in zip(got, want, strict=True):
                 np.testing.assert_allclose(g, w[p, u], rtol=1e-10, atol=1e-12)
-            got = kernels.segment_terms(S[p, u], cs, seg[p, u], u, scratch_s)
+            got = kernels.segment_terms(
+                S[p, u], cs.radars, cs.nofly, cs.tan_climb_max[u], cs.climb_max[u], cs.leg_eps, seg[p, u],
+                *scratch_s[:10], *scratch_s[12:],
+            )  # fmt: skip
             want = (length, *radar, *nofly, *climb)
             for g, w in zip(got, want, strict=True):
                 np.testing.assert_allclose(g, w[p, u], rtol=1e-10, atol=1e-12)
             np.testing.assert_allclose(seg[p, u], np.linalg.norm(np.diff(S[p, u], axis=0), axis=-1), rtol=1e-14)
-            got = kernels.building_terms(S[p, u], cs, *scratch_b)
+            got = kernels.building_terms(S[p, u], *kernels.building_args(cs), *scratch_b)
             assert got[0] == building[0][p, u]
             np.testing.assert_allclose(got[1], building[1][p, u], rtol=1e-10, atol=1e-12)
-            got = kernels.turn_terms(seg[p, u], cs, u, scratch_s)
+            got = kernels.turn_terms(
+                seg[p, u], cs.cos_theta_max[u], cs.theta_max[u], cs.leg_eps, *scratch_s[3:6], *scratch_s[10:12]
+            )
             # the largest angle is acos(min cos): near a straight line one ulp of the cosine
             # (1.1e-16) moves it by sqrt(2.2e-16) ~ 1.5e-8 rad, hence its looser tolerance
             for g, w, tol in zip(got, (curve, *turn), (1e-12, 0, 1e-12, 1e-7), strict=True):

@@ -9,11 +9,12 @@ and check with the loops fused so that no (pop, n_samples, n_threats) temporarie
 cheap bounding-box prefilters before each exact segment test. The per-fleet function is a chain of
 stages named after the reference's functions (``arc_length_samples``, ``sample_terms``,
 ``segment_terms``, ``turn_terms``, ``clock_positions``, ``separation_terms``), each inlined into
-the fused pass and tested against its twin (tests/test_cost_backends.py). It reads the scenario as one
-:class:`~uavplan_env.world.compiled.CompiledScenario` argument and indexes violations by the codes of
-:mod:`uavplan_env.terms`.
+the fused pass and tested against its twin (tests/test_cost_backends.py). The drivers read the
+scenario as one :class:`~uavplan_env.world.compiled.CompiledScenario` argument and pass each stage
+the arrays it reads one by one (:func:`_fleet_range`: reference counts); violations are indexed by
+the codes of :mod:`uavplan_env.terms`.
 
-Two drivers share one per-fleet function: ``fleet_serial`` (small populations, e.g. an RL env
+Two drivers share one loop over fleets (:func:`_fleet_range`): ``fleet_serial`` (small populations, e.g. an RL env
 scoring one fleet) and ``fleet_parallel`` (``prange`` over chunks of fleets, ``CHUNKS_PER_THREAD``
 per thread, numba's fork-safe workqueue threading layer, calls serialised by a lock). Each chunk
 allocates its work arrays once (:func:`fleet_work`), never per fleet or path. Both read the
@@ -632,15 +633,31 @@ def arc_work(wts: np.ndarray, n: int) -> ArcWork:
 
 
 @njit(cache=True, inline="always")
-def arc_length_samples(Cu: np.ndarray, first: np.ndarray, spans: np.ndarray, work: ArcWork, Su: np.ndarray) -> None:
+def arc_length_samples(
+    Cu: np.ndarray,
+    first: np.ndarray,
+    spans: np.ndarray,
+    w0r: np.ndarray,
+    w1r: np.ndarray,
+    w2r: np.ndarray,
+    w3r: np.ndarray,
+    dxs: np.ndarray,
+    dys: np.ndarray,
+    dzs: np.ndarray,
+    cum: np.ndarray,
+    cpre: np.ndarray,
+    chord: np.ndarray,
+    tj: np.ndarray,
+    Su: np.ndarray,
+) -> None:
     """The samples Su (n_samples, 3) equally spaced along the length of one path's spline, from its
     control points Cu (n_control, 3): the dense spline (banded basis ``first``, ``spans`` of the
-    CompiledScenario, its weights in ``work``), its chord lengths, their running sum with each
-    sample's chord, and the inverse interpolation. ``work``: :func:`arc_work` (the weight rows and
-    the fractions j / (n - 1) are read, the rest written)."""
+    CompiledScenario, its weights ``w0r``..``w3r``), its chord lengths, their running sum with each
+    sample's chord, and the inverse interpolation. The work arrays are :func:`arc_work`'s, in its
+    order (the weight rows and the fractions ``tj`` = j / (n - 1) are read, the rest written), each
+    passed on its own (see :func:`_fleet_range` on reference counts)."""
     n = Su.shape[0]
     M = first.shape[0]
-    w0r, w1r, w2r, w3r, dxs, dys, dzs, cum, cpre, chord, tj = work
     for b in range(spans.shape[0] - 1):  # rows of one span share their 4 control points
         f0 = first[spans[b]]
         c0x, c0y, c0z = Cu[f0, 0], Cu[f0, 1], Cu[f0, 2]
@@ -741,7 +758,12 @@ def arc_length_samples(Cu: np.ndarray, first: np.ndarray, spans: np.ndarray, wor
 @njit(cache=True, inline="always")
 def sample_terms(
     Su: np.ndarray,
-    cs: CompiledScenario,
+    box: np.ndarray,
+    min_clear: float,
+    combine_max: bool,
+    use_grid: bool,
+    gz: np.ndarray,
+    gext: np.ndarray,
     consts: np.ndarray,
     pinv: np.ndarray,
     bounds: np.ndarray,
@@ -752,7 +774,10 @@ def sample_terms(
     hz: np.ndarray,
 ) -> tuple[float, bool, float, bool, float]:
     """Per-sample quantities of one path's samples Su (n, 3): (variance of z, terrain violated,
-    terrain depth, map box violated, map box depth); ``consts``, ``pinv`` from ``terrain_tables``,
+    terrain depth, map box violated, map box depth), against the map box ``box`` (3, 2) and the
+    terrain (``min_clear``, ``combine_max``, ``use_grid``, ``gz``, ``gext``: the CompiledScenario's
+    ``min_clearance``, ``combine_max``, ``use_grid``, ``grid_z``, ``grid_extent``); ``consts``,
+    ``pinv`` from ``terrain_tables``,
     ``bounds``, ``frame`` from ``terrain_bounds``: a sample that the bound table proves to be more
     than ``min_clearance`` above the ground adds nothing to the terrain terms, so its exact height
     (the costly part: five sines and cosines, one exp per peak) is not computed.
@@ -763,8 +788,6 @@ def sample_terms(
     has no call and no branch (:func:`peak_term`), so it runs on 4 samples at a time; each sum
     still adds the peaks in order, as :func:`terrain_h` does, to the same bits."""
     n = Su.shape[0]
-    box = cs.check_box
-    min_clear = cs.min_clearance
     zsum = 0.0
     osum = 0.0
     obad = False
@@ -794,7 +817,7 @@ def sample_terms(
     tbad = False
     for i in range(m):
         k = idx[i]
-        h = terrain_combine(Su[k, 0], Su[k, 1], hz[i], consts, cs.combine_max, cs.use_grid, cs.grid_z, cs.grid_extent)
+        h = terrain_combine(Su[k, 0], Su[k, 1], hz[i], consts, combine_max, use_grid, gz, gext)
         g = min_clear - (Su[k, 2] - h)
         if g > 0.0:
             tbad = True
@@ -872,16 +895,27 @@ def zone_near(
 
 
 @njit(cache=True, inline="always")
-def radar_zones(radars: np.ndarray, nseg: int, sw: SegWork) -> bool:
-    """Every radar against every interval of a path (``sw`` holds them, :func:`segment_terms`): adds
+def radar_zones(
+    radars: np.ndarray,
+    nseg: int,
+    x0s: np.ndarray,
+    y0s: np.ndarray,
+    z0s: np.ndarray,
+    exs: np.ndarray,
+    eys: np.ndarray,
+    ezs: np.ndarray,
+    dds: np.ndarray,
+    rsum: np.ndarray,
+) -> bool:
+    """Every radar against every interval of a path (starts ``x0s``.., offsets ``exs``.., squared
+    lengths ``dds``, laid out by :func:`segment_terms`): adds
     each interval's depth ``R - closest distance`` to its radar sum (0.0 where it stays outside);
     True when any interval enters a sphere. :func:`seg_radars`'s tests, box prefilter included,
     as masks instead of branches (so the loop runs 4 intervals at a time): the same bits. A radar
     that no interval's box comes near (:func:`zone_near`, counted without a branch first) is
     skipped whole (its loop would add 0.0 to every sum). One call per path with the zones' loop
-    inside: an inlined call that takes arrays increments and decrements their reference counts
-    (atomics), which a call per zone paid on all of ``sw``'s."""
-    x0s, y0s, z0s, exs, eys, ezs, dds, rsum = sw[:8]
+    inside: an inlined call that takes arrays may increment and decrement their reference counts
+    (atomics), which a call per zone paid on all of them."""
     hit_any = False
     for q in range(radars.shape[0]):
         cx = radars[q, 0]
@@ -908,14 +942,24 @@ def radar_zones(radars: np.ndarray, nseg: int, sw: SegWork) -> bool:
 
 
 @njit(cache=True, inline="always")
-def nofly_zones(nofly: np.ndarray, nseg: int, sw: SegWork) -> bool:
+def nofly_zones(
+    nofly: np.ndarray,
+    nseg: int,
+    x0s: np.ndarray,
+    y0s: np.ndarray,
+    z0s: np.ndarray,
+    exs: np.ndarray,
+    eys: np.ndarray,
+    ezs: np.ndarray,
+    hhs: np.ndarray,
+    tas: np.ndarray,
+    nsum: np.ndarray,
+) -> bool:
     """Every no-fly zone against every interval of a path: :func:`seg_noflys`'s tests (box
     prefilter, clipping to the height slab, closest horizontal approach) as masks, adding each
-    interval's depth to its no-fly sum; True when any interval enters a cylinder. The same bits;
-    a zone no interval comes near is skipped whole, as in :func:`radar_zones`."""
-    x0s, y0s, z0s, exs, eys, ezs = sw[:6]
-    nsum = sw[8]
-    hhs, tas = sw[12], sw[13]
+    interval's depth to its no-fly sum; True when any interval enters a cylinder (``hhs``: the
+    intervals' squared horizontal lengths; ``tas``: scratch, where each crosses z = 0). The same
+    bits; a zone no interval comes near is skipped whole, as in :func:`radar_zones`."""
     hit_any = False
     if nofly.shape[0]:  # where each interval crosses z = 0: the same for every zone
         for k in range(nseg):
@@ -963,22 +1007,38 @@ def nofly_zones(nofly: np.ndarray, nseg: int, sw: SegWork) -> bool:
 
 @njit(cache=True, inline="always")
 def segment_terms(
-    Su: np.ndarray, cs: CompiledScenario, seg_u: np.ndarray, u: int, sw: SegWork
+    Su: np.ndarray,
+    radars: np.ndarray,
+    nofly: np.ndarray,
+    tan_climb: float,
+    climb_max: float,
+    leg_eps: float,
+    seg_u: np.ndarray,
+    x0s: np.ndarray,
+    y0s: np.ndarray,
+    z0s: np.ndarray,
+    exs: np.ndarray,
+    eys: np.ndarray,
+    ezs: np.ndarray,
+    dds: np.ndarray,
+    rs: np.ndarray,
+    ns: np.ndarray,
+    steep: np.ndarray,
+    hhs: np.ndarray,
+    tas: np.ndarray,
 ) -> tuple[float, bool, float, bool, float, bool, float, float]:
-    """Per-interval quantities of one path's samples Su (n, 3) of UAV ``u`` (whose climb limit
-    applies): (length, radar violated, radar depth, no-fly violated, no-fly depth, climb violated,
-    climb depth, steepest angle in rad), exact segment tests with bounding-box prefilters; writes
-    the interval lengths into seg_u (n-1,). ``sw``: :func:`seg_work` scratch.
+    """Per-interval quantities of one path's samples Su (n, 3) against the zones ``radars``,
+    ``nofly`` and the climb limit of its UAV (``tan_climb`` = CompiledScenario.tan_climb_max[u],
+    ``climb_max``; intervals not longer than ``leg_eps`` carry no direction): (length, radar
+    violated, radar depth, no-fly violated, no-fly depth, climb violated, climb depth, steepest
+    angle in rad), exact segment tests with bounding-box prefilters; writes the interval lengths
+    into seg_u (n-1,). The other arrays are :func:`seg_work`'s scratch, in its order.
 
-    The intervals are first laid out as arrays (``sw``), then each zone is tested against all of
+    The intervals are first laid out as arrays (``x0s``..), then each zone is tested against all of
     them in one branch-free loop (:func:`radar_zones`, :func:`nofly_zones`); every interval's depths
     still add up over the zones in their order, and the path's over the intervals in theirs, as
     interval by interval (:func:`seg_radars`, :func:`seg_noflys`): the same bits."""
-    radars = cs.radars
-    nofly = cs.nofly
     nseg = Su.shape[0] - 1
-    x0s, y0s, z0s, exs, eys, ezs, dds, rs, ns, steep = sw[:10]
-    hhs = sw[12]
     for k in range(nseg + 1):  # the samples as three arrays: the strided loads once, ...
         x0s[k] = Su[k, 0]
         y0s[k] = Su[k, 1]
@@ -998,8 +1058,7 @@ def segment_terms(
         seg_u[r] = math.sqrt(dd)
         rs[r] = 0.0
         ns[r] = 0.0
-    tan2 = cs.tan_climb_max[u] * cs.tan_climb_max[u]
-    climb_max = cs.climb_max[u]
+    tan2 = tan_climb * tan_climb
     # one pass without a data-dependent branch (selects; the steep intervals' indices written
     # at a running count), then the flight-path angle of the steep ones only, in interval order:
     # the same bits as the interval-by-interval branches, which mispredicted on random paths
@@ -1013,7 +1072,7 @@ def segment_terms(
         dz = ezs[k]
         h2 = hhs[k]
         dz2 = dz * dz
-        ok = sl > cs.leg_eps
+        ok = sl > leg_eps
         steep[np.uint64(nsteep)] = k
         nsteep += ok & (dz2 > tan2 * h2)
         slope = dz2 / (h2 if h2 > 0.0 else 1.0)
@@ -1025,8 +1084,8 @@ def segment_terms(
         k = steep[i]
         dz = ezs[k]
         csum += max(math.atan2(abs(dz), math.sqrt(hhs[k])) - climb_max, 0.0)
-    rbad = radar_zones(radars, nseg, sw)
-    nbad = nofly_zones(nofly, nseg, sw)
+    rbad = radar_zones(radars, nseg, x0s, y0s, z0s, exs, eys, ezs, dds, rs)
+    nbad = nofly_zones(nofly, nseg, x0s, y0s, z0s, exs, eys, ezs, hhs, tas, ns)
     rsum = 0.0
     nsum = 0.0
     for k in range(nseg):
@@ -1038,7 +1097,14 @@ def segment_terms(
 @njit(cache=True, inline="always")
 def building_terms(
     Su: np.ndarray,
-    cs: CompiledScenario,
+    fr: np.ndarray,
+    gn: np.ndarray,
+    gstart: np.ndarray,
+    gids: np.ndarray,
+    gtop: np.ndarray,
+    box: np.ndarray,
+    edges: np.ndarray,
+    estart: np.ndarray,
     ts: np.ndarray,
     hid: np.ndarray,
     hfr: np.ndarray,
@@ -1046,21 +1112,34 @@ def building_terms(
 ) -> tuple[bool, float]:
     """The buildings along one path's samples Su (n, 3): (violated, depth = summed length inside the
     prisms over the intervals / their number), by :func:`seg_buildings` on all intervals in one
-    call; ``ts`` (at least ``cs.bldg_max_edges + 2``), ``hid``, ``hfr``, ``seen`` (n_bldg,): scratch
+    call; ``fr`` .. ``estart``: the CompiledScenario's ``bgrid_frame``, ``bgrid_n``,
+    ``bgrid_start``, ``bgrid_ids``, ``bgrid_top``, ``bldg_box``, ``bldg_edges``, ``bldg_start``;
+    ``ts`` (at least ``bldg_max_edges + 2``), ``hid``, ``hfr``, ``seen`` (n_bldg,): scratch
     (``seen`` is reset here: interval k stamps k)."""
     nseg = Su.shape[0] - 1
     seen[:] = -1
     bad, dsum = seg_buildings(
-        Su[:-1], Su[1:], 0, nseg, cs.bgrid_frame, cs.bgrid_n, cs.bgrid_start, cs.bgrid_ids, cs.bgrid_top,
-        cs.bldg_box, cs.bldg_edges, cs.bldg_start, ts, hid, hfr, seen,
-    )  # fmt: skip
+        Su[:-1], Su[1:], 0, nseg, fr, gn, gstart, gids, gtop, box, edges, estart, ts, hid, hfr, seen
+    )
     return bad, dsum / nseg
 
 
 @njit(cache=True, inline="always")
-def turn_terms(seg_u: np.ndarray, cs: CompiledScenario, u: int, sw: SegWork) -> tuple[float, bool, float, float]:
-    """The turning angles of one path of UAV ``u`` (whose turn limit applies) from its interval
-    offsets (``sw``, written by :func:`segment_terms` just before) and lengths seg_u (n-1,):
+def turn_terms(
+    seg_u: np.ndarray,
+    cos_max: float,
+    theta_max: float,
+    eps: float,
+    exs: np.ndarray,
+    eys: np.ndarray,
+    ezs: np.ndarray,
+    cw: np.ndarray,
+    sharp: np.ndarray,
+) -> tuple[float, bool, float, float]:
+    """The turning angles of one path from its interval offsets ``exs``, ``eys``, ``ezs`` (written
+    by :func:`segment_terms` just before) and lengths seg_u (n-1,), against its UAV's turn limit
+    (``cos_max`` = CompiledScenario.cos_theta_max[u], ``theta_max``; intervals not longer than
+    ``eps`` are degenerate; ``cw`` (n - 1,), ``sharp`` (n - 1,) int64: scratch):
     (J_curve, turn violated, turn depth, largest angle in rad); degenerate intervals skipped (a
     turn is between an interval and the last non-degenerate one before it).
 
@@ -1068,12 +1147,7 @@ def turn_terms(seg_u: np.ndarray, cs: CompiledScenario, u: int, sw: SegWork) -> 
     first in a loop with no branch (it runs 4 turns at a time: their divisions were most of the
     stage), then summed in order with the sharp turns' indices written at a running count, then
     the ``acos`` of those only: the same bits as the turn-by-turn loop, which runs otherwise."""
-    cos_max = cs.cos_theta_max[u]
-    theta_max = cs.theta_max[u]
-    exs, eys, ezs = sw[3], sw[4], sw[5]
-    cw, sharp = sw[10], sw[11]
     nseg = seg_u.shape[0]
-    eps = cs.leg_eps
     ndeg = 0
     for i in range(nseg):
         ndeg += seg_u[i] <= eps
@@ -1269,72 +1343,6 @@ def fleet_work(cs: CompiledScenario, U: int) -> FleetWork:
     )
 
 
-@njit(cache=True, inline="always")
-def _fleet_one(
-    p: int,
-    C: np.ndarray,
-    cs: CompiledScenario,
-    active: np.ndarray,
-    consts: np.ndarray,
-    pinv: np.ndarray,
-    bounds: np.ndarray,
-    frame: np.ndarray,
-    shortcuts: bool,
-    work: FleetWork,
-    S: np.ndarray,
-    length: np.ndarray,
-    height: np.ndarray,
-    curve: np.ndarray,
-    viol: np.ndarray,
-    depth: np.ndarray,
-    pair_viol: np.ndarray,
-    pair_depth: np.ndarray,
-    max_climb: np.ndarray,
-    max_turn: np.ndarray,
-) -> None:
-    """Every raw quantity of fleet ``p`` (cost.raw_numpy): the stages above, in the reference's order.
-    An inactive UAV (``active[p, u]`` False) is sampled but scored nothing (its outputs stay 0).
-    ``S`` (pop, n_uav, n, 3) receives the samples, or is empty (0, n_uav, n, 3) when the caller
-    keeps none: each fleet's are then written into the work array (no store of pop x n x 3 floats)."""
-    U = C.shape[1]
-    arcw, seg, ts, hid, hfr, seen, pos, idx, hx, hy, hz, sw, fs = work
-    Sp = S[p] if S.shape[0] > 0 else fs
-    nb = cs.bldg_box.shape[0]
-    for u in range(U):
-        Su = Sp[u]
-        arc_length_samples(C[p, u], cs.dense_first, cs.dense_spans, arcw, Su)
-        if not active[p, u]:
-            continue
-        zvar, tbad, tdepth, obad, odepth = sample_terms(Su, cs, consts, pinv, bounds, frame, idx, hx, hy, hz)
-        height[p, u] = zvar
-        viol[p, u, TERRAIN] = tbad
-        depth[p, u, TERRAIN] = tdepth
-        viol[p, u, OUT_OF_MAP] = obad
-        depth[p, u, OUT_OF_MAP] = odepth
-        L, rbad, rdepth, nbad, ndepth, cbad, cdepth, cmax = segment_terms(Su, cs, seg[u], u, sw)
-        length[p, u] = L
-        viol[p, u, RADAR] = rbad
-        depth[p, u, RADAR] = rdepth
-        viol[p, u, NOFLY] = nbad
-        depth[p, u, NOFLY] = ndepth
-        viol[p, u, CLIMB] = cbad
-        depth[p, u, CLIMB] = cdepth
-        max_climb[p, u] = cmax
-        if nb:
-            bbad, bdepth = building_terms(Su, cs, ts, hid, hfr, seen)
-            viol[p, u, BUILDING] = bbad
-            depth[p, u, BUILDING] = bdepth
-        cv, turn_bad, turn_depth, tmax = turn_terms(seg[u], cs, u, sw)
-        curve[p, u] = cv
-        viol[p, u, TURN] = turn_bad
-        depth[p, u, TURN] = turn_depth
-        max_turn[p, u] = tmax
-    if U < 2:
-        return
-    clock_positions(Sp, length[p], seg, cs.synchronous, cs.speed_ratio, active[p], pos)
-    separation_terms(pos, cs.safe_separation, active[p], pair_viol[p], pair_depth[p], shortcuts)
-
-
 @njit(cache=True)
 def baseline_cap(cs: CompiledScenario) -> float:
     """A value the terrain baseline never exceeds: the largest grid node, or ``1 + |b| + |c| + |e|
@@ -1450,6 +1458,25 @@ def terrain_bounds(
 
 
 @njit(cache=True)
+def terrain_args(cs: CompiledScenario) -> tuple[np.ndarray, float, bool, bool, np.ndarray, np.ndarray]:
+    """What :func:`sample_terms` reads of ``cs``, in its order after the samples: (check_box,
+    min_clearance, combine_max, use_grid, grid_z, grid_extent)."""
+    return cs.check_box, cs.min_clearance, cs.combine_max, cs.use_grid, cs.grid_z, cs.grid_extent
+
+
+@njit(cache=True)
+def building_args(
+    cs: CompiledScenario,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """What :func:`building_terms` reads of ``cs``, in its order after the samples: (bgrid_frame,
+    bgrid_n, bgrid_start, bgrid_ids, bgrid_top, bldg_box, bldg_edges, bldg_start)."""
+    return (
+        cs.bgrid_frame, cs.bgrid_n, cs.bgrid_start, cs.bgrid_ids, cs.bgrid_top, cs.bldg_box, cs.bldg_edges,
+        cs.bldg_start,
+    )  # fmt: skip
+
+
+@njit(cache=True)
 def _fleet_range(
     lo: int,
     hi: int,
@@ -1468,32 +1495,78 @@ def _fleet_range(
     max_climb: np.ndarray,
     max_turn: np.ndarray,
 ) -> None:
-    """Fleets ``lo`` to ``hi`` - 1, on one set of work arrays (:func:`fleet_work`)."""
+    """Every raw quantity (cost.raw_numpy) of fleets ``lo`` to ``hi`` - 1, on one set of work
+    arrays (:func:`fleet_work`): the stages above, in the reference's order. An inactive UAV
+    (``active[p, u]`` False) is sampled but scored nothing (its outputs stay 0). ``S`` (pop, n_uav,
+    n, 3) receives the samples, or is empty (0, n_uav, n, 3) when the caller keeps none: each
+    fleet's are then written into the work array (no store of pop x n x 3 floats).
+
+    Reference counts: every array the stages read is taken out of ``cs``, ``tables`` and the work
+    tuples here, once per chunk, and each stage is passed the arrays it reads one by one. An
+    inlined stage that takes the CompiledScenario or a tuple of arrays increments and decrements
+    the reference count of every array in it (an atomic call each) on every path, where LLVM's
+    reference-count pruning cannot pair them across the stage's loops: about 200 calls per path,
+    a fifth of the kernel's time."""
     consts, pinv, bounds, frame, shortcuts = tables
     work = fleet_work(cs, C.shape[1])
+    arcw, seg, ts, hid, hfr, seen, pos, idx, hx, hy, hz, sw, fs = work
+    w0r, w1r, w2r, w3r, dxs, dys, dzs, cum, cpre, chord, tj = arcw
+    x0s, y0s, z0s, exs, eys, ezs, dds, rs, ns, steep, cw, sharp, hhs, tas = sw
+    first, spans = cs.dense_first, cs.dense_spans
+    box, min_clear, combine_max, use_grid, gz, gext = terrain_args(cs)
+    radars, nofly, leg_eps = cs.radars, cs.nofly, cs.leg_eps
+    tan_climb, climb_lim, cos_turn, turn_lim = cs.tan_climb_max, cs.climb_max, cs.cos_theta_max, cs.theta_max
+    bfr, bgn, bstart, bids, btop, bbox, bedges, bestart = building_args(cs)
+    synchronous, speed_ratio, safe = cs.synchronous, cs.speed_ratio, cs.safe_separation
+    nb = bbox.shape[0]
+    U = C.shape[1]
+    keep = S.shape[0] > 0
+    T = S if keep else fs.reshape((1,) + fs.shape)  # where the samples go: S[p], else the work array
     for p in range(lo, hi):
-        _fleet_one(
-            p,
-            C,
-            cs,
-            active,
-            consts,
-            pinv,
-            bounds,
-            frame,
-            shortcuts,
-            work,
-            S,
-            length,
-            height,
-            curve,
-            viol,
-            depth,
-            pair_viol,
-            pair_depth,
-            max_climb,
-            max_turn,
-        )
+        q = p if keep else 0
+        for u in range(U):
+            Su = T[q, u]
+            arc_length_samples(C[p, u], first, spans, w0r, w1r, w2r, w3r, dxs, dys, dzs, cum, cpre, chord, tj, Su)
+            if not active[p, u]:
+                continue
+            zvar, tbad, tdepth, obad, odepth = sample_terms(
+                Su, box, min_clear, combine_max, use_grid, gz, gext, consts, pinv, bounds, frame, idx, hx, hy, hz
+            )
+            height[p, u] = zvar
+            viol[p, u, TERRAIN] = tbad
+            depth[p, u, TERRAIN] = tdepth
+            viol[p, u, OUT_OF_MAP] = obad
+            depth[p, u, OUT_OF_MAP] = odepth
+            seg_u = seg[u]
+            L, rbad, rdepth, nbad, ndepth, cbad, cdepth, cmax = segment_terms(
+                Su, radars, nofly, tan_climb[u], climb_lim[u], leg_eps, seg_u,
+                x0s, y0s, z0s, exs, eys, ezs, dds, rs, ns, steep, hhs, tas,
+            )  # fmt: skip
+            length[p, u] = L
+            viol[p, u, RADAR] = rbad
+            depth[p, u, RADAR] = rdepth
+            viol[p, u, NOFLY] = nbad
+            depth[p, u, NOFLY] = ndepth
+            viol[p, u, CLIMB] = cbad
+            depth[p, u, CLIMB] = cdepth
+            max_climb[p, u] = cmax
+            if nb:
+                bbad, bdepth = building_terms(
+                    Su, bfr, bgn, bstart, bids, btop, bbox, bedges, bestart, ts, hid, hfr, seen
+                )
+                viol[p, u, BUILDING] = bbad
+                depth[p, u, BUILDING] = bdepth
+            cv, turn_bad, turn_depth, tmax = turn_terms(
+                seg_u, cos_turn[u], turn_lim[u], leg_eps, exs, eys, ezs, cw, sharp
+            )
+            curve[p, u] = cv
+            viol[p, u, TURN] = turn_bad
+            depth[p, u, TURN] = turn_depth
+            max_turn[p, u] = tmax
+        if U >= 2:
+            Sp = T[q]
+            clock_positions(Sp, length[p], seg, synchronous, speed_ratio, active[p], pos)
+            separation_terms(pos, safe, active[p], pair_viol[p], pair_depth[p], shortcuts)
 
 
 @njit(cache=True)
