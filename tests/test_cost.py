@@ -394,6 +394,37 @@ def test_bad_waypoints_rejected():
         ue.PathCost("paper-single", backend="gpu")
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_waypoints_checked_once_per_call_even_in_chunks(backend, monkeypatch):
+    """A call checks the user's waypoints once (not again per chunk), so a NaN in the last chunk
+    still gets the one error before any chunk is scored, and control_points (public) still checks."""
+    import uavplan_env.cost.path_cost as cost_mod
+
+    sc = ue.load_scenario("paper-three")
+    cost = ue.PathCost(sc, backend=backend)
+    W = np.broadcast_to(straight(sc), (7, *straight(sc).shape)).copy()
+    calls = []
+    check = cost._check
+    W += np.random.default_rng(3).normal(0.0, 2.0, W.shape)
+    whole = cost(W)
+    monkeypatch.setattr(cost, "_check", lambda w: calls.append(1) or check(w))
+    monkeypatch.setattr(cost_mod, "CHUNK_PATHS", 2 * sc.n_uav)  # 2 fleets per chunk -> 4 chunks
+    res = cost(W)
+    assert len(calls) == 1
+    np.testing.assert_array_equal(res.total, whole.total)
+    np.testing.assert_array_equal(res.per_uav_reason, whole.per_uav_reason)
+    W[6, 2, 9, 1] = np.nan
+    raw = []
+    monkeypatch.setattr(cost, "_raw", lambda *a, **k: raw.append(1))
+    with pytest.raises(ue.ArgumentError, match="waypoints: contains NaN or inf; allowed: finite coordinates"):
+        cost(W)
+    assert not raw  # refused before any chunk is scored
+    with pytest.raises(ue.ArgumentError, match="waypoints: contains NaN"):
+        cost.control_points(W)
+    with pytest.raises(ue.ArgumentError, match=r"waypoints: expected shape"):
+        cost.control_points(W[:, :2])
+
+
 def test_samples_returned_on_request():
     sc = ue.load_scenario("paper-three")
     cost = ue.PathCost(sc)

@@ -249,6 +249,7 @@ _RAW_FIELDS = [
     )
 ]
 _ASSEMBLY: Any = None  # uavplan_env._assembly once imported (numba: only when the numba backend assembles)
+_KERNELS: Any = None  # uavplan_env._kernels once imported (by the first numba-backend call: not a lookup per call)
 
 
 def _nesting(x: Any) -> int:
@@ -312,18 +313,25 @@ class PathCost:
             W = W[None]
         if W.ndim != 4 or W.shape[1:] != want:
             raise ArgumentError(f"waypoints: expected shape (pop, {want[0]}, {want[1]}, 3) or {want}, got {W.shape}")
-        if not np.all(np.isfinite(W)):
+        if not np.isfinite(W).all():
             raise ArgumentError("waypoints: contains NaN or inf; allowed: finite coordinates")
         return W
 
     def control_points(self, waypoints: ArrayLike) -> np.ndarray:
         """(pop, n_uav, n_waypoints + 2, 3): ``[start, waypoints..., goal]`` per UAV (waypoint
         coordinates clipped to +-WAYPOINT_LIMIT, see the module docstring)."""
-        W = self._check(waypoints)
+        return self._control_points(self._check(waypoints))
+
+    def _control_points(self, W: np.ndarray) -> np.ndarray:
+        """:meth:`control_points` of waypoints ``W`` already checked by :meth:`_check` (finite)."""
         P = W.shape[0]
         C = np.empty((P, self.n_uav, self.n_control, 3))
         C[:, :, 0] = self.compiled.starts
-        np.clip(W, -WAYPOINT_LIMIT, WAYPOINT_LIMIT, out=C[:, :, 1:-1])
+        inner = C[:, :, 1:-1]
+        # the clip as two ufuncs (np.clip's Python wrapper costs more than the clip at small
+        # batches); the same values, W being finite
+        np.maximum(W, -WAYPOINT_LIMIT, out=inner)
+        np.minimum(inner, WAYPOINT_LIMIT, out=inner)
         C[:, :, -1] = self.compiled.goals
         return C
 
@@ -374,23 +382,23 @@ class PathCost:
         checked (finite) and sampled (``samples``). A fleet with no active UAV is refused
         (ValueError naming ``active``): a fleet is at least one UAV, as in a Scenario.
         """
-        W = self._check(waypoints)
+        W = self._check(waypoints)  # once: the chunks below are views of the checked array
         P, U = W.shape[:2]
         A = self._active(active, P)
         step = max(1, CHUNK_PATHS // U)
+        if P <= step:  # one chunk (an empty population too)
+            raw, S = self._raw(self._control_points(W), A, return_samples)
+            return self._assemble_own(raw, S if return_samples else None)
         raws, samples = [], []
-        for a in range(
-            0, max(P, 1), step
-        ):  # memory-bounded chunks, never fleets (an empty population: one empty chunk)
+        for a in range(0, P, step):  # memory-bounded chunks, never fleets
             raw, chunk = self._raw(
-                self.control_points(W[a : a + step]), None if A is None else A[a : a + step], return_samples
+                self._control_points(W[a : a + step]), None if A is None else A[a : a + step], return_samples
             )
             raws.append(raw)
             if chunk is not None:
                 samples.append(chunk)
-        raw = raws[0] if len(raws) == 1 else RawTerms.concat(raws)
-        S = (samples[0] if len(samples) == 1 else np.concatenate(samples)) if return_samples else None
-        return self.assemble(raw, S)
+        S = np.concatenate(samples) if return_samples else None
+        return self._assemble_own(RawTerms.concat(raws), S)
 
     def polylines_array(self, polylines: Any) -> np.ndarray:
         """(pop, n_uav, k, 3): ``polylines`` (see :meth:`score_polylines`) checked and padded to
@@ -471,9 +479,10 @@ class PathCost:
         """The raw quantities of control points ``C`` by the backend, and the samples (the numba
         kernel keeps none when ``samples`` is False: None)."""
         if self.backend == "numba":
-            from uavplan_env import _kernels
-
-            return _kernels.raw_numba(self.compiled, C, active, samples=samples)
+            global _KERNELS
+            if _KERNELS is None:
+                from uavplan_env import _kernels as _KERNELS
+            return _KERNELS.raw_numba(self.compiled, C, active, samples=samples)
         return raw_numpy(self.compiled, C, active)
 
     def assemble(self, raw: RawTerms, samples: np.ndarray | None = None) -> CostResult:
@@ -490,6 +499,15 @@ class PathCost:
             args = self._assembly_args(raw)
             if args is not None:
                 return self._assemble_numba(raw, args, samples)
+        return self._assemble_numpy(raw, samples)
+
+    def _assemble_own(self, raw: RawTerms, samples: np.ndarray | None) -> CostResult:
+        """:meth:`assemble` of ``raw`` from :meth:`_raw` (or its chunks concatenated): with the
+        numba backend its arrays are :class:`RawTerms`' dtypes and shapes, fresh, C-contiguous and
+        writable (``RawTerms.empty``), so they go to the compiled pass without
+        :meth:`_assembly_args`' checks."""
+        if self.backend == "numba":
+            return self._assemble_numba(raw, [getattr(raw, name) for name, _, _ in _RAW_FIELDS], samples)
         return self._assemble_numpy(raw, samples)
 
     def _assembly_args(self, raw: RawTerms) -> list[np.ndarray] | None:

@@ -129,9 +129,11 @@ class SequentialPlanner:
             nominal = p + (goals - p) * self.nominal[kk]
             w = np.minimum(np.maximum(nominal + actions * self.max_move, self.lower[kk]), self.upper[kk])
             wp[:, :, kk] = w
-            wp[:, :, kk + 1 :] = (
-                w[:, :, None, :] + self.completion[kk + 1, None, kk + 1 :, None] * (goals - w)[:, :, None, :]
-            )
+            # the later waypoints w + c_j * (goal - w), computed waypoint-major (K - kk - 1, b, M, 3)
+            # so every ufunc runs over contiguous rows (the copy into wp is one strided pass)
+            later = self.completion[kk + 1, kk + 1 :, None, None, None] * (goals - w)
+            later += w
+            wp[:, :, kk + 1 :] = later.transpose(1, 2, 0, 3)
         else:
             nominal = p + (goals - p) * self.nominal[k][:, None, None]
             w = np.minimum(np.maximum(nominal + actions * self.max_move, self.lower[k]), self.upper[k])

@@ -219,7 +219,7 @@ class FleetWorld:
         feasible = np.asarray(res.feasible, dtype=np.bool_)
 
         def per_copy(v: Any) -> np.ndarray:
-            return np.repeat(np.asarray(v)[:, None], m, axis=1)
+            return np.asarray(v)[:, None].repeat(m, axis=1)  # the method: np.repeat's wrapper costs more
 
         out: dict[str, Any] = {"cost": np.asarray(res.per_uav_total, dtype=np.float64).copy()}
         for t in TERMS:

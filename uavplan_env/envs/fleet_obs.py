@@ -18,6 +18,7 @@ numba's import on the project's 2-core machine at load 13, 20 December 2026), th
 
 from __future__ import annotations
 
+import weakref
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -68,24 +69,40 @@ def fleet_core(
         np.ascontiguousarray(goals, dtype=np.float64),
         np.ascontiguousarray(frac, dtype=np.float64).reshape(b),
         np.ascontiguousarray(others, dtype=np.int64),
-        builder.pos_scale,
-        builder.pos_offset,
-        builder.inv_span,
-        builder.lo,
-        float(builder.cell),
-        float(builder.pad),
-        np.ascontiguousarray(builder.max_ij, dtype=np.int64),
-        int(builder.nx),
-        builder.raster,
-        np.ascontiguousarray(builder.corner_offsets, dtype=np.int64),
-        int(builder.centre),
-        np.ascontiguousarray(builder.threat_xy),
-        np.ascontiguousarray(builder.threat_r),
-        np.ascontiguousarray(builder.threat_rows),
-        builder.threat_scale,
-        int(builder.T),
-        builder.low.astype(np.float64),
-        builder.high.astype(np.float64),
+        *_constants(builder),
         out,
     )
     return out
+
+
+#: each builder's arguments of the kernel, made once (its threat columns are strided views, which
+#: the kernel takes as contiguous copies: not a copy per step); weak keys, so a builder's entry
+#: goes with it (``randomize=True`` envs make a builder per episode)
+_CONSTANTS: weakref.WeakKeyDictionary[ObservationBuilder, tuple[Any, ...]] = weakref.WeakKeyDictionary()
+
+
+def _constants(builder: ObservationBuilder) -> tuple[Any, ...]:
+    """The kernel's arguments that depend on ``builder`` alone, in its order (cached)."""
+    c = _CONSTANTS.get(builder)
+    if c is None:
+        c = _CONSTANTS[builder] = (
+            builder.pos_scale,
+            builder.pos_offset,
+            builder.inv_span,
+            builder.lo,
+            float(builder.cell),
+            float(builder.pad),
+            np.ascontiguousarray(builder.max_ij, dtype=np.int64),
+            int(builder.nx),
+            builder.raster,
+            np.ascontiguousarray(builder.corner_offsets, dtype=np.int64),
+            int(builder.centre),
+            np.ascontiguousarray(builder.threat_xy),
+            np.ascontiguousarray(builder.threat_r),
+            np.ascontiguousarray(builder.threat_rows),
+            builder.threat_scale,
+            int(builder.T),
+            builder.low.astype(np.float64),
+            builder.high.astype(np.float64),
+        )
+    return c

@@ -57,6 +57,7 @@ _NAMES = np.array(list(reason_table().values()))
 _CODES = {name: code for code, name in reason_table().items()}
 _ORDER = np.argsort(_NAMES, kind="stable")
 _SORTED = _NAMES[_ORDER]
+_BIT_VALUES = np.left_shift(1, np.arange(len(CATEGORIES), dtype=np.int64))  # category i -> 2**i
 
 
 def reason_codes(reasons: Any) -> np.ndarray:
@@ -79,9 +80,10 @@ def uav_reason_codes(res: CostResult) -> np.ndarray:
     violated = res.violated
     if set(violated) != set(CATEGORIES):  # a result without the flags: the strings
         return reason_codes(res.per_uav_reason)
-    code = np.zeros(np.shape(res.per_uav_total), dtype=np.int64)
-    for bit, c in enumerate(CATEGORIES):
-        code |= np.asarray(violated[c], dtype=np.int64) << bit
+    # one (pop, n_uav, n_categories) stack dotted with the bit values: a few numpy calls instead
+    # of three per category (the sum of distinct powers of two is the bitwise or, exactly)
+    flags = np.stack([np.asarray(violated[c], dtype=np.bool_) for c in CATEGORIES], axis=-1)
+    code = flags.astype(np.int64) @ _BIT_VALUES
     if ((code == 0) & ~np.asarray(res.per_uav_feasible, dtype=np.bool_)).any():
         return reason_codes(res.per_uav_reason)  # raises on the "non-finite" reason
     return code
