@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 import shapely
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import uavplan_env as ue
@@ -271,6 +271,15 @@ def test_property_kernel_reference_shapely(verts: list, height: float, seg: list
     )  # fmt: skip
     p0 = np.array([seg[:3]])
     d = np.array(seg[3:]) - p0
+    # degenerate draws whose answer is a convention, not a test: a horizontal extent of a few ulps
+    # (the reference divides by it), and a segment along a wall's line (the boundary, which the
+    # half-open rule and shapely's closed polygon count differently)
+    h = float(np.hypot(d[0, 0], d[0, 1]))
+    assume(h == 0.0 or h > 1e-6)
+    for a, b in zip(ring, np.roll(ring, -1, axis=0), strict=True):
+        e = b - a
+        off = [abs(e[0] * (q[1] - a[1]) - e[1] * (q[0] - a[0])) / np.hypot(*e) for q in (p0[0], p0[0] + d[0])]
+        assume(max(off) > 1e-9)
     hit, inside = building_hits(World(sc).compiled, p0, d)
     ref_hit, ref_inside = _shapely_inside(sc, p0, d)
     if abs(ref_inside[0]) > 1e-6 or not ref_hit[0]:  # touching a wall at one point: the half-open rule decides

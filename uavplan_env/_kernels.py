@@ -150,22 +150,25 @@ def peak_term(x: float, y: float, peaks: np.ndarray, q: int) -> float:
 
 
 @njit(cache=True, inline="always")
-def terrain_base(x: float, y: float, consts: np.ndarray, use_grid: bool, gz: np.ndarray, gext: np.ndarray) -> float:
-    """The terrain's baseline at ``(x, y)``: the bilinear height grid, or the analytic surface."""
-    if use_grid:
-        ny, nx = gz.shape
-        fx = (x - gext[0]) / (gext[1] - gext[0]) * (nx - 1)
-        fy = (y - gext[2]) / (gext[3] - gext[2]) * (ny - 1)
-        fx = min(max(fx, 0.0), nx - 1.0)
-        fy = min(max(fy, 0.0), ny - 1.0)
-        i = min(int(fx), nx - 2)
-        j = min(int(fy), ny - 2)
-        tx = fx - i
-        ty = fy - j
-        return (gz[j, i] * (1 - tx) + gz[j, i + 1] * tx) * (1 - ty) + (
-            gz[j + 1, i] * (1 - tx) + gz[j + 1, i + 1] * tx
-        ) * ty
-    # consts: a, b, c, d, e, f, g, cos(a), sin(a); sin(y + a) from sin y and cos y
+def terrain_grid(x: float, y: float, gz: np.ndarray, gext: np.ndarray) -> float:
+    """The bilinear height grid ``gz`` (ny, nx) over ``gext`` = (x0, x1, y0, y1) at ``(x, y)``
+    (clamped to the grid)."""
+    ny, nx = gz.shape
+    fx = (x - gext[0]) / (gext[1] - gext[0]) * (nx - 1)
+    fy = (y - gext[2]) / (gext[3] - gext[2]) * (ny - 1)
+    fx = min(max(fx, 0.0), nx - 1.0)
+    fy = min(max(fy, 0.0), ny - 1.0)
+    i = min(int(fx), nx - 2)
+    j = min(int(fy), ny - 2)
+    tx = fx - i
+    ty = fy - j
+    return (gz[j, i] * (1 - tx) + gz[j, i + 1] * tx) * (1 - ty) + (gz[j + 1, i] * (1 - tx) + gz[j + 1, i + 1] * tx) * ty
+
+
+@njit(cache=True, inline="always")
+def terrain_analytic(x: float, y: float, consts: np.ndarray) -> float:
+    """The analytic baseline at ``(x, y)``; consts: a, b, c, d, e, f, g, cos(a), sin(a) (sin(y + a)
+    from sin y and cos y)."""
     r = math.sqrt(x * x + y * y)
     sy = math.sin(y)
     cy = math.cos(y)
@@ -177,6 +180,26 @@ def terrain_base(x: float, y: float, consts: np.ndarray, use_grid: bool, gz: np.
         + consts[4] * cy
         + consts[5] * math.sin(consts[6] * r)
     )
+
+
+@njit(cache=True, inline="always")
+def terrain_base(x: float, y: float, consts: np.ndarray, use_grid: bool, gz: np.ndarray, gext: np.ndarray) -> float:
+    """The terrain's baseline at ``(x, y)``: the bilinear height grid, or the analytic surface."""
+    return terrain_grid(x, y, gz, gext) if use_grid else terrain_analytic(x, y, consts)
+
+
+@njit(cache=True, inline="always")
+def base_needed(z2: float, cap: float, combine_max: bool) -> bool:
+    """Whether the height at a point of peak sum ``z2`` needs the baseline: always under ``sum``;
+    under ``max`` only below ``cap`` (``consts[9]``, a value the baseline never exceeds: at or
+    above it, max(baseline, z2) is z2)."""
+    return not combine_max or z2 < cap
+
+
+@njit(cache=True, inline="always")
+def combine_heights(z1: float, z2: float, combine_max: bool) -> float:
+    """The terrain height from the baseline ``z1`` and the peak sum ``z2``: their max or sum."""
+    return (z1 if z1 > z2 else z2) if combine_max else z1 + z2
 
 
 @njit(cache=True, inline="always")
@@ -214,12 +237,10 @@ def terrain_combine(
     gext: np.ndarray,
 ) -> float:
     """The terrain height at ``(x, y)`` from its peak sum ``z2``: the baseline combined with it."""
-    if combine_max:
-        if z2 >= consts[9]:  # the baseline is below: max(baseline, z2) is z2
-            return z2
-        z1 = terrain_base(x, y, consts, use_grid, gz, gext)
-        return z1 if z1 > z2 else z2
-    return terrain_base(x, y, consts, use_grid, gz, gext) + z2
+    h = z2
+    if base_needed(z2, consts[9], combine_max):
+        h = combine_heights(terrain_base(x, y, consts, use_grid, gz, gext), z2, combine_max)
+    return h
 
 
 @njit(cache=True, inline="always")
@@ -815,9 +836,18 @@ def sample_terms(
             hz[i] += peak_term(hx[i], hy[i], pinv, q)
     tgap = 0.0
     tbad = False
+    cap = consts[9]
     for i in range(m):
+        # terrain_combine written out: an inlined function with a branch that takes arrays keeps
+        # their reference-count calls (atomics) around every call, here 4-6 per sample
         k = idx[i]
-        h = terrain_combine(Su[k, 0], Su[k, 1], hz[i], consts, combine_max, use_grid, gz, gext)
+        z2 = hz[i]
+        h = z2
+        if base_needed(z2, cap, combine_max):
+            x = Su[k, 0]
+            y = Su[k, 1]
+            z1 = terrain_grid(x, y, gz, gext) if use_grid else terrain_analytic(x, y, consts)
+            h = combine_heights(z1, z2, combine_max)
         g = min_clear - (Su[k, 2] - h)
         if g > 0.0:
             tbad = True
