@@ -425,6 +425,25 @@ def test_waypoints_checked_once_per_call_even_in_chunks(backend, monkeypatch):
         cost.control_points(W[:, :2])
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_far_waypoints_are_scored_at_the_waypoint_limit(backend):
+    from uavplan_env.world.compiled import WAYPOINT_LIMIT
+
+    sc = ue.load_scenario("paper-three")
+    cost = ue.PathCost(sc, backend=backend)
+    W = np.broadcast_to(straight(sc), (3, *straight(sc).shape)).copy()
+    W[1, 0, 4] = [1e15, -3e14, 40.0]  # one fleet far out, one coordinate exactly at the limit
+    W[2, 2, 7, 2] = -WAYPOINT_LIMIT
+    C = cost.control_points(W)
+    want = W.clip(-WAYPOINT_LIMIT, WAYPOINT_LIMIT)
+    np.testing.assert_array_equal(C[:, :, 1:-1], want)
+    np.testing.assert_array_equal(C[:, :, 0], np.broadcast_to(sc.starts, (3, sc.n_uav, 3)))
+    np.testing.assert_array_equal(C[:, :, -1], np.broadcast_to(sc.goals, (3, sc.n_uav, 3)))
+    got, ref = cost(W), cost(want)
+    np.testing.assert_array_equal(got.total, ref.total)
+    assert not got.feasible[1] and "out-of-map" in got.reason[1]
+
+
 def test_samples_returned_on_request():
     sc = ue.load_scenario("paper-three")
     cost = ue.PathCost(sc)

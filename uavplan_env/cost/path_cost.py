@@ -327,11 +327,11 @@ class PathCost:
         P = W.shape[0]
         C = np.empty((P, self.n_uav, self.n_control, 3))
         C[:, :, 0] = self.compiled.starts
-        inner = C[:, :, 1:-1]
-        # the clip as two ufuncs (np.clip's Python wrapper costs more than the clip at small
-        # batches); the same values, W being finite
-        np.maximum(W, -WAYPOINT_LIMIT, out=inner)
-        np.minimum(inner, WAYPOINT_LIMIT, out=inner)
+        C[:, :, 1:-1] = W
+        # clipped only when needed: a ufunc writing the strided (.., 3) rows of C costs more than
+        # the copy and a max over W (contiguous) together
+        if not np.abs(W).max(initial=0.0) <= WAYPOINT_LIMIT:
+            np.clip(C[:, :, 1:-1], -WAYPOINT_LIMIT, WAYPOINT_LIMIT, out=C[:, :, 1:-1])
         C[:, :, -1] = self.compiled.goals
         return C
 

@@ -142,9 +142,10 @@ class FleetWorld:
         ``(b,)``; ``active`` ``(b, M)`` bool (``fleet_size``): absent UAVs read zeros and are absent
         to their teammates."""
         b, m = pos.shape[0], self.n_uav
-        core = fleet_core(
-            self.builder, pos, self.goals, np.broadcast_to(np.asarray(frac, dtype=np.float64), (b,)), self.others
-        )
+        frac = np.asarray(frac, dtype=np.float64)
+        if frac.shape != (b,):  # a step passes (b,) already (np.broadcast_to costs more than the kernel's call)
+            frac = np.broadcast_to(frac, (b,))
+        core = fleet_core(self.builder, pos, self.goals, frac, self.others)
         cfg = self.config
         flags = has_flags(cfg)
         if not flags and not cfg.agent_id:
