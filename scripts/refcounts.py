@@ -88,39 +88,51 @@ def gdb_side() -> None:  # pragma: no cover - runs inside gdb's Python
     gdb.execute("kill")
 
 
+def measure(scenario: str, paths: int) -> list[tuple[str, int, int]]:
+    """(kind, return address, calls) of every reference-count call site that ran during one
+    ``raw_numba`` call on ``paths`` random paths of ``scenario``; RuntimeError without gdb."""
+    if shutil.which("gdb") is None:
+        raise RuntimeError("refcounts.py: gdb is not on the PATH")
+    mark = MARK.format(pid=os.getpid())
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache, UAVPLAN_REFCOUNTS_MARK=mark)
+        cmd = ["gdb", "-q", "-batch", "-x", __file__, "--args", sys.executable, __file__, "--target"]
+        cmd += ["--scenario", scenario, "--paths", str(paths)]
+        out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False).stdout
+    if os.path.exists(mark):
+        os.remove(mark)
+    line = next((ln for ln in out.splitlines() if ln.startswith("REFCOUNTS ")), None)
+    if line is None:
+        raise RuntimeError("refcounts.py: gdb produced no counts:\n" + out[-2000:])
+    return [(k, int(ra), int(n)) for k, ra, n in json.loads(line[len("REFCOUNTS ") :])]
+
+
+def per_path(sites: list[tuple[str, int, int]], paths: int) -> float:
+    """Calls per path at the sites that ran at least once per path (the per-path loop's)."""
+    return sum(n for _, _, n in sites if n >= paths) / paths
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="paper-single")
     ap.add_argument("--paths", type=int, default=8)
     ap.add_argument("--target", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args()
-    mark = os.environ.get("UAVPLAN_REFCOUNTS_MARK", "")
     if a.target:
-        target(a.scenario, a.paths, mark)
+        target(a.scenario, a.paths, os.environ["UAVPLAN_REFCOUNTS_MARK"])
         return
-    if shutil.which("gdb") is None:
-        sys.exit("refcounts.py: gdb is not on the PATH")
-    mark = MARK.format(pid=os.getpid())
-    with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache, UAVPLAN_REFCOUNTS_MARK=mark)
-        cmd = ["gdb", "-q", "-batch", "-x", __file__, "--args", sys.executable, __file__, "--target"]
-        cmd += ["--scenario", a.scenario, "--paths", str(a.paths)]
-        out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False).stdout
-    if os.path.exists(mark):
-        os.remove(mark)
-    line = next((ln for ln in out.splitlines() if ln.startswith("REFCOUNTS ")), None)
-    if line is None:
-        sys.exit("refcounts.py: gdb produced no counts:\n" + out[-2000:])
-    sites = json.loads(line[len("REFCOUNTS ") :])
-    total = collections.Counter()
+    try:
+        sites = measure(a.scenario, a.paths)
+    except RuntimeError as e:
+        sys.exit(str(e))
+    total: collections.Counter[str] = collections.Counter()
     runs: collections.Counter[int] = collections.Counter()
     for kind, _, n in sites:
         total[kind] += n
         runs[n] += 1
-    loop = sum(n for _, _, n in sites if n >= a.paths)
     print(f"{a.scenario}, {a.paths} paths, one raw_numba call, one thread")
     print(f"  NRT_incref {total['incref']}, NRT_decref {total['decref']} in all")
-    print(f"  in the per-path loop (sites run at least once per path): {loop / a.paths:.1f} calls per path")
+    print(f"  in the per-path loop (sites run at least once per path): {per_path(sites, a.paths):.1f} calls per path")
     print("  call sites by how often each ran (runs: sites):")
     for n, k in sorted(runs.items()):
         note = f" ({n / a.paths:g} per path)" if n >= a.paths else ""
