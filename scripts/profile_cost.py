@@ -45,22 +45,6 @@ import uavplan_env as ue
 from uavplan_env import _kernels as K
 
 
-def cpu_us(fn: Callable[[], Any], rounds: int, seconds: float) -> float:
-    """Best per-call process CPU time of ``fn`` over ``rounds`` rounds of about ``seconds``, microseconds."""
-    fn()
-    best = float("inf")
-    for _ in range(rounds):
-        calls, t0 = 0, time.process_time()
-        while True:
-            fn()
-            calls += 1
-            dt = time.process_time() - t0
-            if dt >= seconds:
-                break
-        best = min(best, dt / calls * 1e6)
-    return best
-
-
 def cpu_once_us(fn: Callable[[], Any], seconds: float) -> float:
     """Per-call process CPU time of ``fn`` over one round of about ``seconds``, microseconds."""
     calls, t0 = 0, time.process_time()
@@ -70,6 +54,12 @@ def cpu_once_us(fn: Callable[[], Any], seconds: float) -> float:
         dt = time.process_time() - t0
         if dt >= seconds:
             return dt / calls * 1e6
+
+
+def cpu_us(fn: Callable[[], Any], rounds: int, seconds: float) -> float:
+    """Best per-call process CPU time of ``fn`` over ``rounds`` rounds of about ``seconds``, microseconds."""
+    fn()
+    return min(cpu_once_us(fn, seconds) for _ in range(rounds))
 
 
 def population(sc: Any, pop: int) -> np.ndarray:
