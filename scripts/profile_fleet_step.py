@@ -11,6 +11,11 @@ copies:
   terms and verdicts (``PathCost.assemble``);
 * the env layer with the cost call replaced by a cached result, and inside it the observations
   (``FleetWorld.observe``) and the infos (``FleetWorld.infos``);
+* the fixed work around the kernel: the env step and the ``PathCost`` call with the compiled fleet
+  kernel replaced by a Python no-op (everything else runs: input checks, control points, result
+  arrays, the kernel's Python wrapper, assembly, the env layer; numba's unboxing of the kernel's
+  arguments, about 20 us per call, is not in it), the part of a step that does not grow with the
+  kernel's per-path work;
 
 and the share of the recorded samples that the terrain bound table proves clear (their exact
 height is skipped). One thread (numba, torch and BLAS pools).
@@ -96,6 +101,16 @@ def main() -> None:
     step, done = np.ones(n, dtype=np.int64), np.zeros(n, dtype=bool)
     flown = planner.waypoints.copy()
     rows["    infos (infos)"] = cpu_us(lambda: world.infos(res, step, flown, done), a.rounds, a.seconds)
+    # the fixed work around the kernel: the same calls with the compiled fleet kernel replaced by
+    # a no-op (its results stay zeros; the rest of the call, checks, control points, result
+    # arrays, the kernel's Python wrapper, assembly, env layer, runs as always)
+    kernels = _kernels.fleet_serial, _kernels.fleet_parallel
+    _kernels.fleet_serial = _kernels.fleet_parallel = lambda *_args: None
+    try:
+        rows["fixed work per step (kernel a no-op)"] = cpu_us(lambda: env.step_arrays(moves), a.rounds, a.seconds)
+        rows["  of the PathCost call"] = cpu_us(lambda: cost(recorded[turn()]), a.rounds, a.seconds)
+    finally:
+        _kernels.fleet_serial, _kernels.fleet_parallel = kernels
 
     S = cost(np.concatenate(recorded), return_samples=True).samples
     assert S is not None
@@ -111,7 +126,7 @@ def main() -> None:
         f"of {n} copies, best of {a.rounds} x {a.seconds:g} s"
     )
     for name, us in rows.items():
-        print(f"  {name:34s}: {us / 1e3:7.2f} ms")
+        print(f"  {name:38s}: {us / 1e3:7.2f} ms")
     print(
         f"  samples proven clear by the terrain bound table: {proven.mean():.1%} "
         f"(clear of min_clearance in fact: {(S[..., 2] - cs.min_clearance > ground).mean():.1%})"
