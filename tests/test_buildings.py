@@ -278,8 +278,9 @@ def test_property_kernel_reference_shapely(verts: list, height: float, seg: list
     assume(h == 0.0 or h > 1e-6)
     for a, b in zip(ring, np.roll(ring, -1, axis=0), strict=True):
         e = b - a
-        off = [abs(e[0] * (q[1] - a[1]) - e[1] * (q[0] - a[0])) / np.hypot(*e) for q in (p0[0], p0[0] + d[0])]
-        assume(max(off) > 1e-9)
+        if np.hypot(*e) > 0.0:  # (a repeated vertex has no line)
+            off = [abs(e[0] * (q[1] - a[1]) - e[1] * (q[0] - a[0])) / np.hypot(*e) for q in (p0[0], p0[0] + d[0])]
+            assume(max(off) > 1e-9)
     hit, inside = building_hits(World(sc).compiled, p0, d)
     ref_hit, ref_inside = _shapely_inside(sc, p0, d)
     if abs(ref_inside[0]) > 1e-6 or not ref_hit[0]:  # touching a wall at one point: the half-open rule decides

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 import warnings
 
 import numpy as np
@@ -60,6 +62,19 @@ def test_pettingzoo_registry_makes_both_variants():
     assert env.one_shot
     aec = pettingzoo.make("aec", "uavplan/MultiUAVPath-v0", n_waypoints=K)
     assert isinstance(aec, pettingzoo.AECEnv)
+
+
+def test_pettingzoo_ids_registered_after_an_installed_check():
+    # importlib.util.find_spec("pettingzoo") (an "is it installed" check, as baselines.extras makes)
+    # before the first import must not lose the registration (it did: NamespaceNotFound)
+    code = (
+        "import importlib.util, uavplan_env\n"
+        "assert importlib.util.find_spec('pettingzoo') is not None\n"
+        "import pettingzoo\n"
+        "assert 'uavplan/MultiUAVPath-v0' in pettingzoo.parallel_registry\n"
+        "assert 'uavplan/MultiUAVPathOneShot-v0' in pettingzoo.aec_registry\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
 
 
 @pytest.mark.parametrize("env_id", ["uavplan/MultiUAVPath-v0", "uavplan/MultiUAVPathOneShot-v0"])

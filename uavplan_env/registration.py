@@ -161,12 +161,13 @@ def _register_pettingzoo(pettingzoo: ModuleType) -> None:
 
 class _PettingZooHook(importlib.abc.MetaPathFinder):
     """Finds ``pettingzoo`` through the normal finders and, once its module has executed, registers
-    the fleet ids in its registry; then removes itself from ``sys.meta_path``."""
+    the fleet ids in its registry and removes itself from ``sys.meta_path``. It stays until then: a
+    spec that is only looked up (``importlib.util.find_spec("pettingzoo")``, an "is it installed"
+    check) is never executed, and the import after it must still register."""
 
     def find_spec(self, fullname: str, path: Any, target: ModuleType | None = None) -> Any:
         if fullname != "pettingzoo":
             return None
-        sys.meta_path.remove(self)
         spec = importlib.machinery.PathFinder.find_spec(fullname, path)
         if spec is None or spec.loader is None:
             return spec
@@ -175,6 +176,8 @@ class _PettingZooHook(importlib.abc.MetaPathFinder):
 
         def exec_and_register(module: ModuleType) -> None:
             exec_module(module)
+            if self in sys.meta_path:
+                sys.meta_path.remove(self)
             _register_pettingzoo(module)
 
         loader.exec_module = exec_and_register  # type: ignore[method-assign]
