@@ -1535,8 +1535,9 @@ def _fleet_range(
     tuples here, once per chunk, and each stage is passed the arrays it reads one by one. An
     inlined stage that takes the CompiledScenario or a tuple of arrays increments and decrements
     the reference count of every array in it (an atomic call each) on every path, where LLVM's
-    reference-count pruning cannot pair them across the stage's loops: about 200 calls per path,
-    a fifth of the kernel's time."""
+    reference-count pruning cannot pair them across the stage's loops: 439 calls per paper-single
+    path when the stages took them so, 19.6 % of the kernel's time by ``perf``; 72 now
+    (``scripts/refcounts.py``, tests/test_kernel_refcounts.py)."""
     consts, pinv, bounds, frame, shortcuts = tables
     work = fleet_work(cs, C.shape[1])
     arcw, seg, ts, hid, hfr, seen, pos, idx, hx, hy, hz, sw, fs = work
