@@ -109,6 +109,7 @@ def _stages(C, cs, consts, pinv, bounds, frame, S, upto):  # noqa: ANN001, ANN20
     hx = np.empty(n + 3)
     hy = np.empty(n + 3)
     hz = np.empty(n + 3)
+    ht = np.empty(n + 3)
     x0s, y0s, z0s, exs, eys, ezs, dds, rs, ns, steep, cw, sharp, hhs, tas = K.seg_work(n)
     nb = cs.bldg_box.shape[0]
     ts = np.empty(cs.bldg_max_edges + 2)
@@ -125,8 +126,9 @@ def _stages(C, cs, consts, pinv, bounds, frame, S, upto):  # noqa: ANN001, ANN20
             K.arc_length_samples(C[p, u], first, spans, w0r, w1r, w2r, w3r, dxs, dys, dzs, cum, cpre, chord, tj, Su)
             if upto >= 2:
                 r = K.sample_terms(
-                    Su, box, min_clear, combine_max, use_grid, gz, gext, consts, pinv, bounds, frame, idx, hx, hy, hz
-                )
+                    Su, box, min_clear, combine_max, use_grid, gz, gext, consts, pinv, bounds, frame,
+                    idx, hx, hy, hz, ht,
+                )  # fmt: skip
                 acc += r[0] + r[1] + r[2] + r[3] + r[4]
             if upto >= 3:
                 q = K.segment_terms(

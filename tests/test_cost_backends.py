@@ -115,7 +115,7 @@ def test_kernel_stages_match_the_reference_functions(name: str, kernels: Any) ->
         np.empty(nb, np.int64),
     )
     seg = np.empty((P, U, n - 1))
-    scratch_t = (np.empty(n, np.int64), np.empty(n + 3), np.empty(n + 3), np.empty(n + 3))
+    scratch_t = (np.empty(n, np.int64), *(np.empty(n + 3) for _ in range(4)))
     scratch_s = kernels.seg_work(n)
     for p in range(P):
         for u in range(U):

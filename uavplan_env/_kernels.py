@@ -37,8 +37,9 @@ exactly by their own stage (:func:`building_terms`), never through the terrain h
 
 SIMD (issue 28): the loops that hold most of a path's arithmetic are written without calls or
 branches so that LLVM runs them 4 doubles at a time (AVX2): the dense spline and its chords, the
-peaks' ``exp(-e)`` over the samples the bound table does not clear (:func:`exp_neg`,
-:func:`sample_terms`), and each radar and no-fly zone over all intervals of a path
+peaks' ``exp(-e)`` and the analytic baseline's sines and cosines over the samples the bound
+table does not clear (:func:`exp_neg`, :func:`sincos`, :func:`sample_terms`), the climb depths'
+arc tangents (:func:`atan_pos`, :func:`segment_terms`), and each radar and no-fly zone over all intervals of a path
 (:func:`radar_zones`, :func:`nofly_zones`, their prefilters as masks, :func:`zone_near`). Two
 dependency chains are cut short instead (:func:`arc_length_samples`; numba runs LLVM without its
 SLP vectoriser, so these stay scalar): a path's length is summed in 4 running sums, and its running
@@ -48,12 +49,14 @@ wraparound select per access, which turns vector loads and stores into scalar ga
 index by ``np.uint64`` (the dense spline's loop ran 4.7x slower without it). And data-dependent
 branches that random paths mispredict are replaced by selects and by writes at a running count
 (each sample's chord, the steep intervals of the climb test). Other sums keep the reference's
-order, so the changes of rounding are ``exp_neg``'s, the length's and the running length's.
+order, so the changes of rounding are those of the kernel's own ``exp``, ``sin``, ``cos`` and
+``atan``, the length's and the running length's.
 
 The approximations: a Gaussian peak whose exponent exceeds ``PEAK_CUTOFF`` (= 36) is skipped,
 changing the terrain height by less than ``h * exp(-36)`` (about 2.3e-14 for h = 100, one ulp of
-100); ``exp_neg`` is within 1 ulp of the exact ``exp(-e)`` (as libm's ``exp`` is, not always on
-the same side: tests/test_kernel_math.py), so heights may differ from the reference by a few ulps
+100); ``exp_neg``, ``sincos`` and ``atan_pos`` are within 1 ulp of libm's ``exp``, ``sin``,
+``cos`` and ``atan`` (libm's are within 1 ulp of the exact values too, not always on the same side:
+tests/test_kernel_math.py), so heights and climb depths may differ from the reference by a few ulps
 and the length and the running length by a few ulps, moving the samples by about 1e-14 of the map
 (tests/test_cost_pinned.py states the tolerance of the totals; verdicts are held exactly).
 """
@@ -104,6 +107,17 @@ def _f64_from_bits(typingctx, bits):  # type: ignore[no-untyped-def]  # numba's 
     return sig, codegen
 
 
+@intrinsic
+def _bits_from_f64(typingctx, x):  # type: ignore[no-untyped-def]  # numba's intrinsic protocol
+    """The int64 holding the IEEE-754 bits of the float64 ``x`` (a bit cast: LLVM vectorises it)."""
+    sig = types.int64(types.float64)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        return builder.bitcast(args[0], context.get_value_type(types.int64))
+
+    return sig, codegen
+
+
 # exp(-e) = 2^-k exp(r), r = k ln 2 - e in [-ln2/2, ln2/2]: Cody-Waite reduction with fdlibm's split
 # of ln 2 (k ln2_hi is exact for k < 2^11), then the Taylor polynomial of exp to degree 13 (its
 # remainder |r|^14 / 14! < 5e-18 on that interval, below half an ulp of 1)
@@ -136,6 +150,127 @@ def exp_neg(e: float) -> float:
     p = p * r + 1.0
     two_k: float = _f64_from_bits((1023 - np.int64(k)) << 52)  # type: ignore[call-arg]  # an intrinsic, called compiled
     return p * two_k  # 2^-k, 0 <= k <= 52
+
+
+# sin and cos: fdlibm's (FreeBSD msun) medium-size argument reduction x = n pi/2 + (y0 + y1), pi/2
+# in three 33-bit parts with their tails (e_rem_pio2.c), then its kernels on [-pi/4, pi/4]
+# (k_sin.c, k_cos.c: errors below 1 ulp), for |x| < SINCOS_MAX; the quadrant picks by selects
+_INVPIO2 = 6.36619772367581382433e-01
+_PIO2_1 = 1.57079632673412561417e00
+_PIO2_2 = 6.07710050630396597660e-11
+_PIO2_2T = 2.02226624879595063154e-21
+_PIO2_3 = 2.02226624871116645580e-21
+_PIO2_3T = 8.47842766036889956997e-32
+_TOINT = 6755399441055744.0  # 1.5 * 2^52: (v + _TOINT) - _TOINT rounds v to the nearest integer
+_S1 = -1.66666666666666324348e-01
+_S2 = 8.33333333332248946124e-03
+_S3 = -1.98412698298579493134e-04
+_S4 = 2.75573137070700676789e-06
+_S5 = -2.50507602534068634195e-08
+_S6 = 1.58969099521155010221e-10
+_C1 = 4.16666666666666019037e-02
+_C2 = -1.38888888888741095749e-03
+_C3 = 2.48015872894767294178e-05
+_C4 = -2.75573143513906633035e-07
+_C5 = 2.08757232129817482790e-09
+_C6 = -1.13596475577881948265e-11
+#: :func:`sincos` holds for ``|x|`` below this (2^19 pi/2, inside fdlibm's medium range 2^20 pi/2);
+#: beyond it, and for inf and NaN, its callers use libm.
+SINCOS_MAX = 823549.6
+
+
+@njit(cache=True, inline="always")
+def sincos(x: float) -> tuple[float, float]:
+    """``(sin x, cos x)`` for ``|x| < SINCOS_MAX``, each within 1 ulp of the exact value (as libm's
+    are; the two differ by at most 1 ulp, tests/test_kernel_math.py), and unlike a libm call
+    vectorisable: no call, no branch, no table. Outside that range the result is not sin and cos."""
+    fn = (x * _INVPIO2 + _TOINT) - _TOINT
+    r = x - fn * _PIO2_1  # exact: fn has at most 20 bits, _PIO2_1 33
+    # fdlibm's second round (good to 118 bits) always: where its first would do, the second only
+    # adds accuracy; its third (151 bits) where the cancellation exceeds 49 bits, as fdlibm decides
+    t = r
+    w = fn * _PIO2_2
+    r = t - w
+    w = fn * _PIO2_2T - ((t - r) - w)
+    y0 = r - w
+    ex = (_bits_from_f64(x) >> 52) & 0x7FF  # type: ignore[call-arg]  # an intrinsic, called compiled
+    ey = (_bits_from_f64(y0) >> 52) & 0x7FF
+    t = r
+    w3 = fn * _PIO2_3
+    r3 = t - w3
+    w3 = fn * _PIO2_3T - ((t - r3) - w3)
+    deep = ex - ey > 49
+    r = r3 if deep else r
+    w = w3 if deep else w
+    y0 = r - w
+    y1 = (r - y0) - w
+    z = y0 * y0
+    zz = z * z
+    v = z * y0
+    sr = _S2 + z * (_S3 + z * _S4) + z * zz * (_S5 + z * _S6)
+    ks = y0 - ((z * (0.5 * y1 - v * sr) - y1) - v * _S1)
+    cr = z * (_C1 + z * (_C2 + z * _C3)) + zz * zz * (_C4 + z * (_C5 + z * _C6))
+    hz = 0.5 * z
+    cw = 1.0 - hz
+    kc = cw + (((1.0 - cw) - hz) + (z * cr - y0 * y1))
+    # quadrant n: an odd one swaps the two, n & 2 negates the sine, (n + 1) & 2 the cosine (as
+    # factors +-1, exact; a chain of selects on n would keep LLVM from vectorising the loop)
+    n = np.int64(fn)
+    odd = (n & 1) == 1
+    s = kc if odd else ks
+    c = ks if odd else kc
+    return s * (1.0 - (n & 2)), c * (1.0 - ((n + 1) & 2))
+
+
+# atan: fdlibm's (FreeBSD msun s_atan.c) reduction of t >= 0 to one of five intervals (t itself, or
+# (2t - 1) / (2 + t), (t - 1) / (t + 1), (t - 1.5) / (1 + 1.5 t), -1 / t with atan(1/2), atan(1),
+# atan(3/2), pi/2 in two parts) and its polynomial; the interval picked by selects and one division
+_ATANHI = (
+    4.63647609000806093515e-01,
+    7.85398163397448278999e-01,
+    9.82793723247329054082e-01,
+    1.57079632679489655800e00,
+)
+_ATANLO = (
+    2.26987774529616870924e-17,
+    3.06161699786838301793e-17,
+    1.39033110312309984516e-17,
+    6.12323399573676603587e-17,
+)
+_AT0 = 3.33333333333329318027e-01
+_AT1 = -1.99999999998764832476e-01
+_AT2 = 1.42857142725034663711e-01
+_AT3 = -1.11111104054623557880e-01
+_AT4 = 9.09088713343650656196e-02
+_AT5 = -7.69187620504482999495e-02
+_AT6 = 6.66107313738753120669e-02
+_AT7 = -5.83357013379057348645e-02
+_AT8 = 4.97687799461593236017e-02
+_AT9 = -3.65315727442169155270e-02
+_AT10 = 1.62858201153657823623e-02
+
+
+@njit(cache=True, inline="always")
+def atan_pos(t: float) -> float:
+    """``atan(t)`` for ``t >= 0`` (``inf``: pi/2), within 1 ulp of libm's ``math.atan``
+    (tests/test_kernel_math.py), and unlike a libm call vectorisable: no call, no branch, no table
+    lookup by index (the interval's constants are chosen by selects)."""
+    a = t < 0.4375
+    b = t < 0.6875
+    c = t < 1.1875
+    d = t < 2.4375
+    num = t if a else ((2.0 * t - 1.0) if b else ((t - 1.0) if c else ((t - 1.5) if d else -1.0)))
+    den = 1.0 if a else ((2.0 + t) if b else ((t + 1.0) if c else ((1.0 + 1.5 * t) if d else t)))
+    hi = 0.0 if a else (_ATANHI[0] if b else (_ATANHI[1] if c else (_ATANHI[2] if d else _ATANHI[3])))
+    lo = 0.0 if a else (_ATANLO[0] if b else (_ATANLO[1] if c else (_ATANLO[2] if d else _ATANLO[3])))
+    x = num / den  # t / 1.0 is t: the first interval is not reduced
+    z = x * x
+    w = z * z
+    s1 = z * (_AT0 + w * (_AT2 + w * (_AT4 + w * (_AT6 + w * (_AT8 + w * _AT10)))))
+    s2 = w * (_AT1 + w * (_AT3 + w * (_AT5 + w * (_AT7 + w * _AT9))))
+    # fdlibm: x - x (s1 + s2) on the first interval, hi - ((x (s1 + s2) - lo) - x) on the others;
+    # with hi = lo = 0 the second is the first to the bit (IEEE subtraction is antisymmetric)
+    return hi - ((x * (s1 + s2) - lo) - x)
 
 
 @njit(cache=True, inline="always")
@@ -180,6 +315,27 @@ def terrain_analytic(x: float, y: float, consts: np.ndarray) -> float:
         + consts[4] * cy
         + consts[5] * math.sin(consts[6] * r)
     )
+
+
+@njit(cache=True, inline="always")
+def terrain_analytic_sincos(x: float, y: float, consts: np.ndarray) -> float:
+    """:func:`terrain_analytic` with its sines and cosines by :func:`sincos` (each within 1 ulp of
+    libm's, so the height within a few ulps of it) and no call or branch, so that a loop of it over
+    samples runs 4 at a time; for ``analytic_in_range(x, y, consts)`` only."""
+    r = math.sqrt(x * x + y * y)
+    sy, cy = sincos(y)
+    sx = sincos(x)[0]
+    cr = sincos(consts[3] * r)[1]
+    sr = sincos(consts[6] * r)[0]
+    return sy * consts[7] + cy * consts[8] + consts[1] * sx + consts[2] * cr + consts[4] * cy + consts[5] * sr
+
+
+@njit(cache=True, inline="always")
+def analytic_in_range(x: float, y: float, consts: np.ndarray) -> bool:
+    """Every argument of :func:`terrain_analytic_sincos`'s :func:`sincos` calls at ``(x, y)`` is
+    inside its range (``|x|, |y| <= r``, ``|d r|``, ``|g r|`` below ``SINCOS_MAX``; False for inf and NaN)."""
+    r = math.sqrt(x * x + y * y)
+    return (r < SINCOS_MAX) & (abs(consts[3] * r) < SINCOS_MAX) & (abs(consts[6] * r) < SINCOS_MAX)
 
 
 @njit(cache=True, inline="always")
@@ -793,6 +949,7 @@ def sample_terms(
     hx: np.ndarray,
     hy: np.ndarray,
     hz: np.ndarray,
+    ht: np.ndarray,
 ) -> tuple[float, bool, float, bool, float]:
     """Per-sample quantities of one path's samples Su (n, 3): (variance of z, terrain violated,
     terrain depth, map box violated, map box depth), against the map box ``box`` (3, 2) and the
@@ -807,7 +964,10 @@ def sample_terms(
     indices gathered into the scratch ``idx`` (n,) int64, their x and y into ``hx``, ``hy`` and their peak
     sums into ``hz``, each (n + 3,)): that loop
     has no call and no branch (:func:`peak_term`), so it runs on 4 samples at a time; each sum
-    still adds the peaks in order, as :func:`terrain_h` does, to the same bits."""
+    still adds the peaks in order, as :func:`terrain_h` does, to the same bits. The analytic
+    baseline is then computed for them 4 at a time too (:func:`terrain_analytic_sincos`), each
+    combined with its peak sum into ``ht`` (n + 3,); a sample outside :func:`sincos`'s range gets
+    libm's baseline instead, and the bilinear grid is read sample by sample."""
     n = Su.shape[0]
     zsum = 0.0
     osum = 0.0
@@ -834,21 +994,39 @@ def sample_terms(
     for q in range(pinv.shape[0]):
         for i in range(mp):
             hz[i] += peak_term(hx[i], hy[i], pinv, q)
+    cap = consts[9]
+    if use_grid:
+        for i in range(m):
+            # terrain_combine written out: an inlined function with a branch that takes arrays keeps
+            # their reference-count calls (atomics) around every call, here 4-6 per sample
+            z2 = hz[i]
+            h = z2
+            if base_needed(z2, cap, combine_max):
+                h = combine_heights(terrain_grid(hx[i], hy[i], gz, gext), z2, combine_max)
+            ht[i] = h
+    else:
+        # the analytic baseline by sincos, 4 samples at a time: for every sample, not only those
+        # base_needed picks (under max, a peak sum at or above the cap is above the baseline, so
+        # max(baseline, peak sum) is the peak sum either way); a sample beyond sincos's range (far
+        # outside any map, or not finite) then gets libm's baseline, as terrain_combine computes it
+        nfar = 0
+        for i in range(mp):
+            x = hx[i]
+            y = hy[i]
+            ht[i] = combine_heights(terrain_analytic_sincos(x, y, consts), hz[i], combine_max)
+            nfar += not analytic_in_range(x, y, consts)
+        if nfar:
+            for i in range(m):
+                if not analytic_in_range(hx[i], hy[i], consts):
+                    z2 = hz[i]
+                    h = z2
+                    if base_needed(z2, cap, combine_max):
+                        h = combine_heights(terrain_analytic(hx[i], hy[i], consts), z2, combine_max)
+                    ht[i] = h
     tgap = 0.0
     tbad = False
-    cap = consts[9]
     for i in range(m):
-        # terrain_combine written out: an inlined function with a branch that takes arrays keeps
-        # their reference-count calls (atomics) around every call, here 4-6 per sample
-        k = idx[i]
-        z2 = hz[i]
-        h = z2
-        if base_needed(z2, cap, combine_max):
-            x = Su[k, 0]
-            y = Su[k, 1]
-            z1 = terrain_grid(x, y, gz, gext) if use_grid else terrain_analytic(x, y, consts)
-            h = combine_heights(z1, z2, combine_max)
-        g = min_clear - (Su[k, 2] - h)
+        g = min_clear - (Su[idx[i], 2] - ht[i])
         if g > 0.0:
             tbad = True
             tgap += g
@@ -1109,11 +1287,18 @@ def segment_terms(
         slope = slope if h2 > 0.0 else math.inf
         smax = slope if ok & (dz2 > smax * h2) else smax  # the steepest by its squared slope dz^2 / h^2
     cbad = nsteep > 0
+    # each steep interval's depth, atan2(|dz|, h) - limit as atan_pos(|dz| / h) (within 1 ulp of
+    # libm's atan2), in tas (nofly_zones' scratch, written after): the slopes gathered first, so
+    # that the atan loop reads contiguous memory and runs 4 at a time; then summed in interval order
+    for i in range(nsteep):
+        j = np.uint64(steep[i])  # unsigned: no wraparound select per access
+        h = math.sqrt(hhs[j])
+        tas[i] = abs(ezs[j]) / h if h > 0.0 else math.inf  # a vertical interval: pi/2
+    for i in range(nsteep):
+        tas[i] = max(atan_pos(tas[i]) - climb_max, 0.0)
     csum = 0.0
     for i in range(nsteep):
-        k = steep[i]
-        dz = ezs[k]
-        csum += max(math.atan2(abs(dz), math.sqrt(hhs[k])) - climb_max, 0.0)
+        csum += tas[i]
     rbad = radar_zones(radars, nseg, x0s, y0s, z0s, exs, eys, ezs, dds, rs)
     nbad = nofly_zones(nofly, nseg, x0s, y0s, z0s, exs, eys, ezs, hhs, tas, ns)
     rsum = 0.0
@@ -1345,6 +1530,7 @@ FleetWork = tuple[
     np.ndarray,
     np.ndarray,
     np.ndarray,
+    np.ndarray,
     SegWork,
     np.ndarray,
 ]
@@ -1365,6 +1551,7 @@ def fleet_work(cs: CompiledScenario, U: int) -> FleetWork:
         np.empty(nb, dtype=np.int64),
         np.empty((U, n, 3)),
         np.empty(n, dtype=np.int64),
+        np.empty(n + 3),
         np.empty(n + 3),
         np.empty(n + 3),
         np.empty(n + 3),
@@ -1540,7 +1727,7 @@ def _fleet_range(
     (``scripts/refcounts.py``, tests/test_kernel_refcounts.py)."""
     consts, pinv, bounds, frame, shortcuts = tables
     work = fleet_work(cs, C.shape[1])
-    arcw, seg, ts, hid, hfr, seen, pos, idx, hx, hy, hz, sw, fs = work
+    arcw, seg, ts, hid, hfr, seen, pos, idx, hx, hy, hz, ht, sw, fs = work
     w0r, w1r, w2r, w3r, dxs, dys, dzs, cum, cpre, chord, tj = arcw
     x0s, y0s, z0s, exs, eys, ezs, dds, rs, ns, steep, cw, sharp, hhs, tas = sw
     first, spans = cs.dense_first, cs.dense_spans
@@ -1561,7 +1748,7 @@ def _fleet_range(
             if not active[p, u]:
                 continue
             zvar, tbad, tdepth, obad, odepth = sample_terms(
-                Su, box, min_clear, combine_max, use_grid, gz, gext, consts, pinv, bounds, frame, idx, hx, hy, hz
+                Su, box, min_clear, combine_max, use_grid, gz, gext, consts, pinv, bounds, frame, idx, hx, hy, hz, ht
             )
             height[p, u] = zvar
             viol[p, u, TERRAIN] = tbad
