@@ -23,8 +23,9 @@ Then a scaling table: microseconds per fleet against the number of UAVs (1-16, o
 map), of waypoints (5-40) and of samples (50-400), one varied at a time from (3 UAVs, 10, 100).
 The naive loop's costs are checked against the batched ones before timing. Usage::
 
-Then the targets as ratios: microseconds of CPU per paper-single path on one thread (target <= 10,
-or >= 2x the ``--against`` revision), and 2 threads against 1 thread at ``--pop`` paths (wall
+Then the targets as ratios: microseconds of CPU per paper-single path on one thread, the best of
+15 calls (the least disturbed by other load, as ``timeit`` advises; the rate's mean beside it;
+target <= 10, or >= 2x the ``--against`` revision), and 2 threads against 1 thread at ``--pop`` paths (wall
 time; target >= 1.8).
 
     .venv/bin/python scripts/bench_cost.py [--pop 1024] [--seconds 2] [--against REV] [--no-scaling]
@@ -100,20 +101,31 @@ def load_revision(rev: str, tmp: str):
     return importlib.import_module("uavplan_against")
 
 
-def interleaved(fn_this, fn_that, n_items: int, rounds: int = 15) -> tuple[float, float]:
-    """(this, that) items per CPU second, best of ``rounds`` alternating calls: alternating in one
-    process keeps a changing machine load from favouring either side."""
-    fn_this()
-    fn_that()
-    this, that = [], []
+def alternating(this, that, rounds: int = 15) -> tuple[float, float]:
+    """(this, that): the best CPU seconds per call of each over ``rounds`` alternating calls, which
+    of the two goes first alternating too: alternating in one process keeps a changing machine load
+    from favouring either side."""
+    this()
+    that()
+    t_this: list[float] = []
+    t_that: list[float] = []
+    for r in range(rounds):
+        for fn, ts in ((this, t_this), (that, t_that)) if r % 2 else ((that, t_that), (this, t_this)):
+            t = time.process_time()
+            fn()
+            ts.append(time.process_time() - t)
+    return min(t_this), min(t_that)
+
+
+def best_of(fn, rounds: int = 15) -> float:
+    """The best CPU seconds per call of ``fn()`` over ``rounds`` calls (after one untimed call)."""
+    fn()
+    best = np.inf
     for _ in range(rounds):
         t = time.process_time()
-        fn_that()
-        that.append(time.process_time() - t)
-        t = time.process_time()
-        fn_this()
-        this.append(time.process_time() - t)
-    return n_items / min(this), n_items / min(that)
+        fn()
+        best = min(best, time.process_time() - t)
+    return best
 
 
 def city_on_dem(
@@ -176,7 +188,7 @@ def buildings_row(pop: int) -> None:
         cost(W)  # compile / build the tables
         out.append((cost, W))
     (c_ps, W_ps), (c_city, W_city) = out
-    ps, city = interleaved(lambda: c_ps(W_ps), lambda: c_city(W_city), pop)  # paths per CPU second
+    ps, city = (pop / t for t in alternating(lambda: c_ps(W_ps), lambda: c_city(W_city)))  # paths per CPU second
     viol = np.mean(["building" in r for r in c_city(W_city).reason])
     g = sc_city.height_grid
     print(
@@ -284,10 +296,11 @@ def main(argv=None) -> int:
         r_naive = rate(lambda: naive_costs(ref, W[: args.naive]), args.naive, args.seconds)
         r_numpy = rate(lambda: ref(W), args.pop, args.seconds)
         r_fast = rate(lambda: fast(W), args.pop, args.seconds)
-        r_one = None
+        r_one = best_one = None
         if numba_threads and fast.backend == "numba":
             numba.set_num_threads(1)
             r_one = rate(lambda: fast(W), args.pop, args.seconds)
+            best_one = best_of(lambda: fast(W))
             numba.set_num_threads(numba_threads)
         r_old = None
         if old_pkg is not None:
@@ -296,16 +309,16 @@ def main(argv=None) -> int:
             for threads in (numba_threads, 1) if numba_threads else (None,):
                 if threads:
                     numba.set_num_threads(threads)
-                r_old[threads] = interleaved(lambda: fast(W), lambda: c_old(W_old), args.pop)
+                r_old[threads] = tuple(args.pop / t for t in alternating(lambda: fast(W), lambda: c_old(W_old)))
             if numba_threads:
                 numba.set_num_threads(numba_threads)
-        rows.append((name, unit, fast.backend, r_fast, r_one, r_numpy, r_naive, first, r_old))
+        rows.append((name, unit, fast.backend, r_fast, r_one, r_numpy, r_naive, first, r_old, best_one))
     print()
     print(
         f"{'scenario':<13} {'unit':<9} {'clock':<5} {'PathCost':>10} {'1 thread':>10} {'numpy':>10} {'naive':>9} "
         f"{'x numpy':>8} {'x naive':>8} {'1 thr x naive':>13}"
     )
-    for name, unit, backend, r_fast, r_one, r_numpy, r_naive, first, _ in rows:
+    for name, unit, backend, r_fast, r_one, r_numpy, r_naive, first, *_ in rows:
         for c, clock in enumerate(("wall", "cpu")):
             one = f"{r_one[c]:10.0f}" if r_one else f"{'-':>10}"
             ratio1 = f"{r_one[c] / r_naive[c]:12.1f}x" if r_one else f"{'-':>13}"
@@ -319,13 +332,16 @@ def main(argv=None) -> int:
             "with this model in one process; ratio = this model's throughput / that one's):"
         )
         print(f"{'scenario':<13} {'threads':>7} {'that':>10} {'this':>10} {'ratio':>6}")
-        for name, unit, backend, r_fast, r_one, r_numpy, r_naive, first, r_old in rows:
+        for name, unit, backend, r_fast, r_one, r_numpy, r_naive, first, r_old, _ in rows:
             for threads, (this, that) in r_old.items():
                 print(f"{name:<13} {threads or '-':>7} {that:10.0f} {this:10.0f} {this / that:5.2f}x")
     single = rows[0]
     if single[4]:
-        us = 1e6 / single[4][1]
-        line = f"\ntargets: paper-single, one thread: {us:.2f} us of CPU per path (target <= 10"
+        us = 1e6 * single[9] / args.pop
+        line = (
+            f"\ntargets: paper-single, one thread: {us:.2f} us of CPU per path, the best of 15 calls "
+            f"({1e6 / single[4][1]:.2f} in the {args.seconds:g}-second rate above) (target <= 10"
+        )
         if single[8]:
             this, that = single[8][1]
             line += f", or >= 2x {args.against}: {this / that:.2f}x"

@@ -22,31 +22,16 @@ from __future__ import annotations
 import argparse
 import os
 import tempfile
-import time
-from collections.abc import Callable
 from typing import Any
 
 import numba
 import numpy as np
-from bench_cost import city_on_dem, load_revision
+from bench_cost import alternating, city_on_dem, load_revision
 
 import uavplan_env as ue
 from uavplan_env import _kernels as K
 
 FIELDS = ("length", "height", "curve", "viol", "depth", "pair_viol", "pair_depth", "max_climb", "max_turn")
-
-
-def alternating(this: Callable[[], Any], that: Callable[[], Any], rounds: int) -> tuple[float, float]:
-    """(this, that): the best CPU seconds per call of each over ``rounds`` alternating calls."""
-    this()
-    that()
-    t_this, t_that = [], []
-    for r in range(rounds):
-        for fn, ts in ((this, t_this), (that, t_that)) if r % 2 else ((that, t_that), (this, t_this)):
-            t = time.process_time()
-            fn()
-            ts.append(time.process_time() - t)
-    return min(t_this), min(t_that)
 
 
 def differences(new: Any, old: Any, s_new: np.ndarray, s_old: np.ndarray) -> list[str]:
