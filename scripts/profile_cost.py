@@ -100,7 +100,7 @@ def _stages(C, cs, consts, pinv, bounds, frame, S, upto):  # noqa: ANN001, ANN20
     w0r, w1r, w2r, w3r, dxs, dys, dzs, cum, cpre, chord, tj = K.arc_work(cs.dense_weights, S.shape[2])
     P, U, n = S.shape[0], S.shape[1], S.shape[2]
     seg = np.empty((U, n - 1))
-    pos = np.empty((U, n, 3))
+    pos = np.empty(3 * U * n)
     act = np.ones(U, dtype=np.bool_)
     pv = np.zeros((U, U), dtype=np.bool_)
     pd = np.zeros((U, U))
@@ -144,7 +144,7 @@ def _stages(C, cs, consts, pinv, bounds, frame, S, upto):  # noqa: ANN001, ANN20
                 t = K.turn_terms(seg[u], cs.cos_theta_max[u], cs.theta_max[u], cs.leg_eps, exs, eys, ezs, cw, sharp)
                 acc += t[0] + t[1] + t[2] + t[3]
         if upto >= 6 and U > 1:
-            K.clock_positions(S[p], L, seg, cs.synchronous, cs.speed_ratio, act, pos)
+            K.clock_positions(S[p], L, seg, cs.synchronous, cs.speed_ratio, act, tj, pos)
             K.separation_terms(pos, cs.safe_separation, act, pv, pd, True)
             acc += pd.sum()
     return acc

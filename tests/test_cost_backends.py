@@ -148,13 +148,14 @@ def test_kernel_stages_match_the_reference_functions(name: str, kernels: Any) ->
     pos = cost.clock_positions(cs, S)
     pair_viol, pair_depth = cost.separation_terms(cs, pos)
     act = np.ones(U, dtype=bool)
+    tj = np.arange(n) / (n - 1)
     for p in range(P):
-        kpos = np.empty((U, n, 3))
-        kernels.clock_positions(S[p], length[p], seg[p], cs.synchronous, cs.speed_ratio, act, kpos)
-        np.testing.assert_allclose(kpos, pos[p], rtol=0, atol=1e-9 * span)
+        kpos = np.empty(3 * U * n)  # one block per axis: (3, U, n) flattened
+        kernels.clock_positions(S[p], length[p], seg[p], cs.synchronous, cs.speed_ratio, act, tj, kpos)
+        np.testing.assert_allclose(np.moveaxis(kpos.reshape(3, U, n), 0, -1), pos[p], rtol=0, atol=1e-9 * span)
         pv = np.zeros((U, U), dtype=bool)
         pd = np.zeros((U, U))
-        kernels.separation_terms(pos[p], cs.safe_separation, act, pv, pd)
+        kernels.separation_terms(np.moveaxis(pos[p], -1, 0).ravel(), cs.safe_separation, act, pv, pd)
         np.testing.assert_array_equal(pv, pair_viol[p])
         np.testing.assert_allclose(pd, pair_depth[p], rtol=1e-10, atol=1e-12)
 

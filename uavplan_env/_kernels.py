@@ -40,7 +40,8 @@ branches so that LLVM runs them 4 doubles at a time (AVX2): the dense spline and
 peaks' ``exp(-e)`` and the analytic baseline's sines and cosines over the samples the bound
 table does not clear (:func:`exp_neg`, :func:`sincos`, :func:`sample_terms`), the climb depths'
 arc tangents (:func:`atan_pos`, :func:`segment_terms`), and each radar and no-fly zone over all intervals of a path
-(:func:`radar_zones`, :func:`nofly_zones`, their prefilters as masks, :func:`zone_near`). Two
+(:func:`radar_zones`, :func:`nofly_zones`, their prefilters as masks, :func:`zone_near`), and the
+separation prefilter over each pair's tick intervals (:func:`separation_terms`). Two
 dependency chains are cut short instead (:func:`arc_length_samples`; numba runs LLVM without its
 SLP vectoriser, so these stay scalar): a path's length is summed in 4 running sums, and its running
 length advances by one group of 4 chords per dependent addition. Two rules make SIMD happen. An
@@ -1423,14 +1424,27 @@ def clock_positions(
     synchronous: bool,
     ratio: np.ndarray,
     act: np.ndarray,
+    tj: np.ndarray,
     pos: np.ndarray,
 ) -> None:
-    """Where each active UAV of one fleet is at the shared clock's ticks: pos (U, n, 3) from its
-    samples Sp (U, n, 3), lengths Lp (U,), interval lengths seg (U, n-1), speed ratios ``ratio``
-    (U,) (``CompiledScenario.speed_ratio``) and active flags ``act`` (U,) bool; the clock ends at
-    the last active UAV's arrival, ``max_u Lp[u] / ratio[u]``. An inactive UAV's rows are not
-    written."""
+    """Where each active UAV of one fleet is at the shared clock's ticks, from its samples Sp (U,
+    n, 3), lengths Lp (U,), interval lengths seg (U, n-1), speed ratios ``ratio`` (U,)
+    (``CompiledScenario.speed_ratio``) and active flags ``act`` (U,) bool; the clock ends at the
+    last active UAV's arrival, ``max_u Lp[u] / ratio[u]``. ``tj`` (n,): the tick fractions j / (n -
+    1) (:func:`arc_work`'s, the same bits as dividing here). Writes UAV u's position at tick j to
+    ``pos`` (3 U n,) at ``u n + j`` (x), ``U n + u n + j`` (y) and ``2 U n + u n + j`` (z): one
+    block per axis, so that :func:`separation_terms` reads a pair's offsets 4 ticks at a time; an
+    inactive UAV's entries are not written.
+
+    Each tick's interval is found by the merge over the running sum of the interval lengths. Its
+    while loop mispredicts on some ticks, but the branch-free searches tried took more
+    instructions per tick and measured slower in a scratch loop over in-cache fleets: a guess of
+    each tick's interval from the running sums checked by a window of 2 intervals (with the
+    merge as its fallback), and each interval writing its index at its first tick followed by a
+    running maximum."""
     U, n = Sp.shape[0], Sp.shape[1]
+    oy = np.uint64(U * n)
+    oz = np.uint64(2 * U * n)
     Lmax = 0.0
     for u in range(U):
         if act[u]:
@@ -1442,8 +1456,9 @@ def clock_positions(
         Lr = Lmax * ratio[u]
         k = 0
         c0 = 0.0
+        o = u * n
         for j in range(n):
-            tau = j / (n - 1)
+            tau = tj[j]
             s = tau * Lu if synchronous else min(tau * Lr, Lu)
             while k < n - 2 and c0 + seg[u, k] <= s:
                 c0 += seg[u, k]
@@ -1451,45 +1466,97 @@ def clock_positions(
             sl = seg[u, k]
             f = (s - c0) / sl if sl > 0.0 else 0.0
             f = min(max(f, 0.0), 1.0)
-            for a in range(3):
-                pos[u, j, a] = Sp[u, k, a] + f * (Sp[u, k + 1, a] - Sp[u, k, a])
+            e = np.uint64(o + j)
+            pos[e] = Sp[u, k, 0] + f * (Sp[u, k + 1, 0] - Sp[u, k, 0])
+            pos[oy + e] = Sp[u, k, 1] + f * (Sp[u, k + 1, 1] - Sp[u, k, 1])
+            pos[oz + e] = Sp[u, k, 2] + f * (Sp[u, k + 1, 2] - Sp[u, k, 2])
+
+
+_ABS_BITS = np.int64(0x7FFFFFFFFFFFFFFF)
 
 
 @njit(cache=True, inline="always")
 def separation_terms(
-    pos: np.ndarray, safe: float, act: np.ndarray, pv: np.ndarray, pd: np.ndarray, prefilter: bool = True
+    pos: np.ndarray,
+    safe: float,
+    act: np.ndarray,
+    pv: np.ndarray,
+    pd: np.ndarray,
+    prefilter: bool = True,
 ) -> None:
     """Pair verdicts pv (U, U) and depths pd (U, U), upper triangle, of one fleet's clock positions
-    pos (U, n, 3): the exact closest approach over each tick interval against ``safe``; a pair
-    with an inactive UAV (``act`` (U,) bool) is not written (it stays clear).
+    ``pos`` (3 U n,: one block per axis, :func:`clock_positions`): the
+    exact closest approach over each tick interval against ``safe``; a pair with an inactive UAV
+    (``act`` (U,) bool) is not written (it stays clear).
 
     Prefilter: a tick interval over which the pair's offset stays beyond ``lim`` on one axis
     (both ends on the same side) is farther apart than ``safe`` throughout, so its exact test is
     skipped; ``lim`` exceeds ``safe`` by 1e-9 of it plus 1e-10 of the largest coordinate of the
     active UAVs, far above the rounding of the exact test, so a skipped interval is one the test
-    would pass (``prefilter=False``: every interval tested, for the bit-identity test)."""
-    U, n = pos.shape[0], pos.shape[1]
+    would pass (``prefilter=False``: every interval tested, for the bit-identity test). A NaN
+    coordinate makes ``lim`` NaN: nothing is skipped (a NaN offset fails the exact test anyway).
+
+    Random fleets come within ``lim`` on every axis over few of a pair's tick intervals, so
+    the stage is mostly the prefilter's scan. It runs without a branch (masks, 4 intervals at a
+    time on the axis blocks), finding the first and the last interval it does not skip; only that
+    span is walked in order with the prefilter's branch and the exact tests (the intervals
+    outside it are skipped ones: the same bits). The largest coordinate is an integer maximum
+    over the bits of the absolute values (non-negative doubles order as their bits: a
+    vectorised maximum, where a float maximum is a chain of selects)."""
+    U = act.shape[0]
+    n = pos.shape[0] // (3 * U)
+    oy = np.uint64(U * n)
+    oz = np.uint64(2 * U * n)
     safe2 = safe * safe
-    big = 0.0
+    top = np.int64(0)
     for u in range(U):
-        if act[u]:  # an inactive UAV's rows are not written
-            for j in range(n):
-                for a in range(3):
-                    big = max(big, abs(pos[u, j, a]))
+        if act[u]:  # an inactive UAV's entries are not written
+            for e in range(u * n, (u + 1) * n):
+                r = np.uint64(e)
+                bx = _bits_from_f64(pos[r]) & _ABS_BITS  # type: ignore[call-arg]  # an intrinsic, called compiled
+                by = _bits_from_f64(pos[oy + r]) & _ABS_BITS
+                bz = _bits_from_f64(pos[oz + r]) & _ABS_BITS
+                top = max(top, max(bx, max(by, bz)))
+    big: float = _f64_from_bits(top)  # type: ignore[call-arg]  # an intrinsic, called compiled
     lim = safe * (1.0 + 1e-9) + 1e-10 * big if prefilter else math.inf
     for i in range(U):
         for jj in range(i + 1, U):
             if not (act[i] and act[jj]):
                 continue
+            a = np.uint64(i * n)
+            b = np.uint64(jj * n)
+            lo = n  # the first and the last interval the prefilter does not skip
+            hi = -1
+            for j in range(n - 1):
+                q0 = np.uint64(j)
+                q1 = np.uint64(j + 1)
+                r0x = pos[a + q0] - pos[b + q0]
+                r0y = pos[oy + a + q0] - pos[oy + b + q0]
+                r0z = pos[oz + a + q0] - pos[oz + b + q0]
+                r1x = pos[a + q1] - pos[b + q1]
+                r1y = pos[oy + a + q1] - pos[oy + b + q1]
+                r1z = pos[oz + a + q1] - pos[oz + b + q1]
+                far = (
+                    ((r0x > lim) & (r1x > lim))
+                    | ((r0x < -lim) & (r1x < -lim))
+                    | ((r0y > lim) & (r1y > lim))
+                    | ((r0y < -lim) & (r1y < -lim))
+                    | ((r0z > lim) & (r1z > lim))
+                    | ((r0z < -lim) & (r1z < -lim))
+                )
+                lo = min(lo, n if far else j)
+                hi = max(hi, -1 if far else j)
             bad = False
             dsum = 0.0
-            r0x = pos[i, 0, 0] - pos[jj, 0, 0]
-            r0y = pos[i, 0, 1] - pos[jj, 0, 1]
-            r0z = pos[i, 0, 2] - pos[jj, 0, 2]
-            for j in range(n - 1):
-                r1x = pos[i, j + 1, 0] - pos[jj, j + 1, 0]
-                r1y = pos[i, j + 1, 1] - pos[jj, j + 1, 1]
-                r1z = pos[i, j + 1, 2] - pos[jj, j + 1, 2]
+            for j in range(lo, hi + 1):
+                q0 = np.uint64(j)
+                q1 = np.uint64(j + 1)
+                r0x = pos[a + q0] - pos[b + q0]
+                r0y = pos[oy + a + q0] - pos[oy + b + q0]
+                r0z = pos[oz + a + q0] - pos[oz + b + q0]
+                r1x = pos[a + q1] - pos[b + q1]
+                r1y = pos[oy + a + q1] - pos[oy + b + q1]
+                r1z = pos[oz + a + q1] - pos[oz + b + q1]
                 if not (
                     (r0x > lim and r1x > lim)
                     or (r0x < -lim and r1x < -lim)
@@ -1506,18 +1573,15 @@ def separation_terms(
                     if d2 < safe2:
                         bad = True
                         dsum += safe - math.sqrt(d2)
-                r0x = r1x
-                r0y = r1y
-                r0z = r1z
             pv[i, jj] = bad
             pd[i, jj] = dsum / (n - 1)
 
 
 #: The per-thread work arrays of the fleet kernel (:func:`fleet_work`): the arc-length stage's
 #: (:data:`ArcWork`), the interval lengths (n_uav, n - 1), the building stage's scratch and the
-#: clock positions (n_uav, n, 3), the terrain stage's scratch (:func:`sample_terms`), the
-#: segment stage's (:func:`segment_terms`) and a fleet's samples (n_uav, n, 3) when the caller
-#: keeps none (``raw_numba(..., samples=False)``).
+#: clock positions (3 n_uav n,: one block per axis, :func:`clock_positions`), the terrain stage's
+#: scratch (:func:`sample_terms`), the segment stage's (:func:`segment_terms`) and a fleet's
+#: samples (n_uav, n, 3) when the caller keeps none (``raw_numba(..., samples=False)``).
 FleetWork = tuple[
     ArcWork,
     np.ndarray,
@@ -1549,7 +1613,7 @@ def fleet_work(cs: CompiledScenario, U: int) -> FleetWork:
         np.empty(nb, dtype=np.int64),
         np.empty(nb),
         np.empty(nb, dtype=np.int64),
-        np.empty((U, n, 3)),
+        np.empty(3 * U * n),
         np.empty(n, dtype=np.int64),
         np.empty(n + 3),
         np.empty(n + 3),
@@ -1783,7 +1847,7 @@ def _fleet_range(
             max_turn[p, u] = tmax
         if U >= 2:
             Sp = T[q]
-            clock_positions(Sp, length[p], seg, synchronous, speed_ratio, active[p], pos)
+            clock_positions(Sp, length[p], seg, synchronous, speed_ratio, active[p], tj, pos)
             separation_terms(pos, safe, active[p], pair_viol[p], pair_depth[p], shortcuts)
 
 
