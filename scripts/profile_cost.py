@@ -101,6 +101,7 @@ def _stages(C, cs, consts, pinv, bounds, frame, S, upto):  # noqa: ANN001, ANN20
     P, U, n = S.shape[0], S.shape[1], S.shape[2]
     seg = np.empty((U, n - 1))
     pos = np.empty(3 * U * n)
+    flags = np.empty(n, dtype=np.int64)
     act = np.ones(U, dtype=np.bool_)
     pv = np.zeros((U, U), dtype=np.bool_)
     pd = np.zeros((U, U))
@@ -145,7 +146,7 @@ def _stages(C, cs, consts, pinv, bounds, frame, S, upto):  # noqa: ANN001, ANN20
                 acc += t[0] + t[1] + t[2] + t[3]
         if upto >= 6 and U > 1:
             K.clock_positions(S[p], L, seg, cs.synchronous, cs.speed_ratio, act, tj, pos)
-            K.separation_terms(pos, cs.safe_separation, act, pv, pd, True)
+            K.separation_terms(pos, cs.safe_separation, act, pv, pd, flags, True)
             acc += pd.sum()
     return acc
 

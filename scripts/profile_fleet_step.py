@@ -168,11 +168,11 @@ def reuse(C: list[np.ndarray], S: list[np.ndarray], K: int) -> tuple[float, floa
 
 
 @njit(cache=False)
-def _fleet_stages(S, L, seg, cs, act, tj, pos, pv, pd):  # noqa: ANN001, ANN202
+def _fleet_stages(S, L, seg, cs, act, tj, pos, pv, pd, flags):  # noqa: ANN001, ANN202
     bad = 0
     for p in range(S.shape[0]):
         _kernels.clock_positions(S[p], L[p], seg[p], cs.synchronous, cs.speed_ratio, act[p], tj, pos)
-        _kernels.separation_terms(pos, cs.safe_separation, act[p], pv, pd, True)
+        _kernels.separation_terms(pos, cs.safe_separation, act[p], pv, pd, flags, True)
         for i in range(pv.shape[0]):
             for j in range(i + 1, pv.shape[0]):
                 bad += pv[i, j]
@@ -189,7 +189,7 @@ def fleet_stages(S: np.ndarray, seg: np.ndarray, cs: Any) -> float:
     pos = np.empty(3 * m * n)
     pv = np.zeros((m, m), dtype=np.bool_)
     pd = np.zeros((m, m))
-    bad = _fleet_stages(S, L, seg, cs, np.ones((P, m), dtype=np.bool_), tj, pos, pv, pd)
+    bad = _fleet_stages(S, L, seg, cs, np.ones((P, m), dtype=np.bool_), tj, pos, pv, pd, np.empty(n, dtype=np.int64))
     return bad / (P * m * (m - 1) / 2)
 
 

@@ -155,7 +155,8 @@ def test_kernel_stages_match_the_reference_functions(name: str, kernels: Any) ->
         np.testing.assert_allclose(np.moveaxis(kpos.reshape(3, U, n), 0, -1), pos[p], rtol=0, atol=1e-9 * span)
         pv = np.zeros((U, U), dtype=bool)
         pd = np.zeros((U, U))
-        kernels.separation_terms(np.moveaxis(pos[p], -1, 0).ravel(), cs.safe_separation, act, pv, pd)
+        flags = np.empty(n, dtype=np.int64)
+        kernels.separation_terms(np.moveaxis(pos[p], -1, 0).ravel(), cs.safe_separation, act, pv, pd, flags)
         np.testing.assert_array_equal(pv, pair_viol[p])
         np.testing.assert_allclose(pd, pair_depth[p], rtol=1e-10, atol=1e-12)
 

@@ -131,7 +131,7 @@ def test_clock_and_separation_are_the_plain_algorithm_to_the_bit(fleet) -> None:
     for prefilter in (True, False):
         pv_want, pd_want = _separation_plain(want, safe, act, prefilter)
         pv, pd = np.zeros((U, U), dtype=bool), np.zeros((U, U))
-        K.separation_terms(pos, safe, act, pv, pd, prefilter)
+        K.separation_terms(pos, safe, act, pv, pd, np.empty(n, dtype=np.int64), prefilter)
         assert np.array_equal(pv, pv_want) and _same_bits(pd, pd_want)
 
 
@@ -145,6 +145,6 @@ def test_a_nan_coordinate_turns_the_prefilter_off() -> None:
     act = np.ones(3, dtype=bool)
     for prefilter in (True, False):
         pv, pd = np.zeros((3, 3), dtype=bool), np.zeros((3, 3))
-        K.separation_terms(pos, 1.0, act, pv, pd, prefilter)
+        K.separation_terms(pos, 1.0, act, pv, pd, np.empty(n, dtype=np.int64), prefilter)
         assert pv[0, 1] and not pv[0, 2] and not pv[1, 2]
         assert pd[0, 1] == 1.0  # UAVs 0 and 1 meet at the start of each of the four intervals: depth 1 each

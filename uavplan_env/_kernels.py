@@ -1482,6 +1482,7 @@ def separation_terms(
     act: np.ndarray,
     pv: np.ndarray,
     pd: np.ndarray,
+    flags: np.ndarray,
     prefilter: bool = True,
 ) -> None:
     """Pair verdicts pv (U, U) and depths pd (U, U), upper triangle, of one fleet's clock positions
@@ -1497,10 +1498,12 @@ def separation_terms(
     coordinate makes ``lim`` NaN: nothing is skipped (a NaN offset fails the exact test anyway).
 
     Random fleets come within ``lim`` on every axis over few of a pair's tick intervals, so
-    the stage is mostly the prefilter's scan. It runs without a branch (masks, 4 intervals at a
-    time on the axis blocks), finding the first and the last interval it does not skip; only that
-    span is walked in order with the prefilter's branch and the exact tests (the intervals
-    outside it are skipped ones: the same bits). The largest coordinate is an integer maximum
+    the stage is mostly the prefilter's scan, which runs without a branch in two loops of 4 at a
+    time: each tick's side of the limit on each axis as 6 bits (``flags`` (n,) int64, scratch:
+    offset above ``lim``, below ``-lim``, for x, y, z), then each interval is skipped where its
+    two ticks share a bit, which finds the first and the last interval not skipped; only that span
+    is walked in order with the prefilter's branch and the exact tests (the intervals outside it
+    are skipped ones: the same bits). The largest coordinate is an integer maximum
     over the bits of the absolute values (non-negative doubles order as their bits: a
     vectorised maximum, where a float maximum is a chain of selects)."""
     U = act.shape[0]
@@ -1525,25 +1528,23 @@ def separation_terms(
                 continue
             a = np.uint64(i * n)
             b = np.uint64(jj * n)
+            for j in range(n):  # each tick's side of the limit, per axis and sign
+                q0 = np.uint64(j)
+                rx = pos[a + q0] - pos[b + q0]
+                ry = pos[oy + a + q0] - pos[oy + b + q0]
+                rz = pos[oz + a + q0] - pos[oz + b + q0]
+                flags[q0] = (
+                    np.int64(rx > lim)
+                    | (np.int64(rx < -lim) << 1)
+                    | (np.int64(ry > lim) << 2)
+                    | (np.int64(ry < -lim) << 3)
+                    | (np.int64(rz > lim) << 4)
+                    | (np.int64(rz < -lim) << 5)
+                )
             lo = n  # the first and the last interval the prefilter does not skip
             hi = -1
-            for j in range(n - 1):
-                q0 = np.uint64(j)
-                q1 = np.uint64(j + 1)
-                r0x = pos[a + q0] - pos[b + q0]
-                r0y = pos[oy + a + q0] - pos[oy + b + q0]
-                r0z = pos[oz + a + q0] - pos[oz + b + q0]
-                r1x = pos[a + q1] - pos[b + q1]
-                r1y = pos[oy + a + q1] - pos[oy + b + q1]
-                r1z = pos[oz + a + q1] - pos[oz + b + q1]
-                far = (
-                    ((r0x > lim) & (r1x > lim))
-                    | ((r0x < -lim) & (r1x < -lim))
-                    | ((r0y > lim) & (r1y > lim))
-                    | ((r0y < -lim) & (r1y < -lim))
-                    | ((r0z > lim) & (r1z > lim))
-                    | ((r0z < -lim) & (r1z < -lim))
-                )
+            for j in range(n - 1):  # skipped: both ticks beyond the limit on one side of one axis
+                far = (flags[np.uint64(j)] & flags[np.uint64(j + 1)]) != 0
                 lo = min(lo, n if far else j)
                 hi = max(hi, -1 if far else j)
             bad = False
@@ -1579,11 +1580,13 @@ def separation_terms(
 
 #: The per-thread work arrays of the fleet kernel (:func:`fleet_work`): the arc-length stage's
 #: (:data:`ArcWork`), the interval lengths (n_uav, n - 1), the building stage's scratch and the
-#: clock positions (3 n_uav n,: one block per axis, :func:`clock_positions`), the terrain stage's
+#: clock positions (3 n_uav n,: one block per axis, :func:`clock_positions`) and the separation
+#: stage's tick flags (n,) int64 (:func:`separation_terms`), the terrain stage's
 #: scratch (:func:`sample_terms`), the segment stage's (:func:`segment_terms`) and a fleet's
 #: samples (n_uav, n, 3) when the caller keeps none (``raw_numba(..., samples=False)``).
 FleetWork = tuple[
     ArcWork,
+    np.ndarray,
     np.ndarray,
     np.ndarray,
     np.ndarray,
@@ -1614,6 +1617,7 @@ def fleet_work(cs: CompiledScenario, U: int) -> FleetWork:
         np.empty(nb),
         np.empty(nb, dtype=np.int64),
         np.empty(3 * U * n),
+        np.empty(n, dtype=np.int64),
         np.empty(n, dtype=np.int64),
         np.empty(n + 3),
         np.empty(n + 3),
@@ -1791,7 +1795,7 @@ def _fleet_range(
     (``scripts/refcounts.py``, tests/test_kernel_refcounts.py)."""
     consts, pinv, bounds, frame, shortcuts = tables
     work = fleet_work(cs, C.shape[1])
-    arcw, seg, ts, hid, hfr, seen, pos, idx, hx, hy, hz, ht, sw, fs = work
+    arcw, seg, ts, hid, hfr, seen, pos, flags, idx, hx, hy, hz, ht, sw, fs = work
     w0r, w1r, w2r, w3r, dxs, dys, dzs, cum, cpre, chord, tj = arcw
     x0s, y0s, z0s, exs, eys, ezs, dds, rs, ns, steep, cw, sharp, hhs, tas = sw
     first, spans = cs.dense_first, cs.dense_spans
@@ -1848,7 +1852,7 @@ def _fleet_range(
         if U >= 2:
             Sp = T[q]
             clock_positions(Sp, length[p], seg, synchronous, speed_ratio, active[p], tj, pos)
-            separation_terms(pos, safe, active[p], pair_viol[p], pair_depth[p], shortcuts)
+            separation_terms(pos, safe, active[p], pair_viol[p], pair_depth[p], flags, shortcuts)
 
 
 @njit(cache=True)
