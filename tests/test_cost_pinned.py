@@ -11,10 +11,12 @@ Why the kernel has a tolerance (issue 28): two of its SIMD-friendly forms round 
 the reference. Its terrain evaluates the peaks' ``exp(-e)`` by its own branch-free polynomial
 (``_kernels.exp_neg``, which LLVM vectorises; libm's ``exp`` is a call it cannot), within 1 ulp of
 the exact value as libm's is, but not always the same ulp (tests/test_kernel_math.py): a height of
-up to 10 peaks moves by a few ulps. And a path's length, which places the arc-length samples, is
+up to 10 peaks moves by a few ulps; so do the analytic baseline's sines and cosines and the climb
+depths' arc tangents (``_kernels.sincos``, ``_kernels.atan_pos``, also within 1 ulp). And a path's length, which places the arc-length samples, is
 summed in 4 running sums instead of one, and its running length by groups of 4 chords: they move
 by a few ulps too, and every sample with them, by about 1e-14 of the map. The largest change of a
-total on these fleets: 7.5e-15 of itself (1.2e-14 before the grouped running length);
+total on these fleets: 7.5e-15 of itself (1.2e-14 before the grouped running length; the same with
+``sincos`` and ``atan_pos``);
 ``NUMBA_RTOL`` = 1e-12 is about a hundred times that. The verdicts are held exactly, here and on the fuzz corpus (tests/test_fuzz.py).
 """
 
