@@ -302,20 +302,21 @@ def terrain_grid(x: float, y: float, gz: np.ndarray, gext: np.ndarray) -> float:
 
 
 @njit(cache=True, inline="always")
+def analytic_sum(sy: float, cy: float, sx: float, cr: float, sr: float, consts: np.ndarray) -> float:
+    """The analytic baseline from its sines and cosines at ``(x, y)``: ``sy``, ``cy`` = sin y, cos y,
+    ``sx`` = sin x, ``cr`` = cos(d r), ``sr`` = sin(g r) (r = |(x, y)|), summed in one order for
+    :func:`terrain_analytic` (libm's) and :func:`terrain_analytic_sincos` (the kernel's own)."""
+    return sy * consts[7] + cy * consts[8] + consts[1] * sx + consts[2] * cr + consts[4] * cy + consts[5] * sr
+
+
+@njit(cache=True, inline="always")
 def terrain_analytic(x: float, y: float, consts: np.ndarray) -> float:
     """The analytic baseline at ``(x, y)``; consts: a, b, c, d, e, f, g, cos(a), sin(a) (sin(y + a)
     from sin y and cos y)."""
     r = math.sqrt(x * x + y * y)
     sy = math.sin(y)
     cy = math.cos(y)
-    return (
-        sy * consts[7]
-        + cy * consts[8]
-        + consts[1] * math.sin(x)
-        + consts[2] * math.cos(consts[3] * r)
-        + consts[4] * cy
-        + consts[5] * math.sin(consts[6] * r)
-    )
+    return analytic_sum(sy, cy, math.sin(x), math.cos(consts[3] * r), math.sin(consts[6] * r), consts)
 
 
 @njit(cache=True, inline="always")
@@ -325,10 +326,7 @@ def terrain_analytic_sincos(x: float, y: float, consts: np.ndarray) -> float:
     samples runs 4 at a time; for ``analytic_in_range(x, y, consts)`` only."""
     r = math.sqrt(x * x + y * y)
     sy, cy = sincos(y)
-    sx = sincos(x)[0]
-    cr = sincos(consts[3] * r)[1]
-    sr = sincos(consts[6] * r)[0]
-    return sy * consts[7] + cy * consts[8] + consts[1] * sx + consts[2] * cr + consts[4] * cy + consts[5] * sr
+    return analytic_sum(sy, cy, sincos(x)[0], sincos(consts[3] * r)[1], sincos(consts[6] * r)[0], consts)
 
 
 @njit(cache=True, inline="always")
